@@ -1,0 +1,52 @@
+# The two commands a newcomer needs: `make demo` and `make test`. Both install what is missing first.
+SHELL := /bin/bash
+.SHELLFLAGS := -eo pipefail -c
+# ROS Python is /usr/bin/python3; a pyenv/conda python3 earlier on PATH has no ROS modules.
+export PATH := /usr/bin:/bin:$(PATH)
+export PYTHONDONTWRITEBYTECODE := 1
+
+ROOT := $(CURDIR)
+BUILD := $(ROOT)/build
+DEVEL := $(BUILD)/devel
+JOBS ?= 2
+# Where the real recordings live (read in place, never copied); tests skip what is absent.
+SHARED_DATA ?= $(abspath $(ROOT)/../shared/data)
+export TACTILE_SHARED_DATA := $(SHARED_DATA)
+ROS_SETUP := $(firstword $(wildcard /opt/ros/noetic/setup.bash))
+SOURCE_ROS := $(if $(ROS_SETUP),source $(ROS_SETUP);,)
+CATKIN_MAKE := catkin_make --source $(ROOT) --build $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	-DCATKIN_DEVEL_PREFIX=$(DEVEL) -DPYTHON_EXECUTABLE=/usr/bin/python3 -DTACTILE_SHARED_DATA=$(SHARED_DATA)
+SOURCE_DEVEL := $(SOURCE_ROS) source $(DEVEL)/setup.bash;
+
+.PHONY: setup build test lint format demo clean
+
+setup:
+	@$(ROOT)/scripts/setup
+
+# First configure without the devel space, then once more with it sourced: the cached test environment
+# (PYTHONPATH of the rostests) is taken from the configure-time environment.
+build: setup
+	@if [ ! -f $(BUILD)/.configured_with_devel ]; then \
+	  $(SOURCE_ROS) $(CATKIN_MAKE) -j$(JOBS); \
+	  $(SOURCE_DEVEL) cmake $(BUILD) >/dev/null && touch $(BUILD)/.configured_with_devel; \
+	fi
+	@$(SOURCE_DEVEL) $(CATKIN_MAKE) -j$(JOBS)
+
+test: build lint
+	@rm -rf $(BUILD)/test_results
+	@$(SOURCE_DEVEL) $(CATKIN_MAKE) -j$(JOBS) tests
+	@$(SOURCE_DEVEL) $(CATKIN_MAKE) -j1 run_tests
+	@$(SOURCE_DEVEL) catkin_test_results --verbose $(BUILD)/test_results
+
+lint: setup
+	@$(ROOT)/scripts/lint
+
+format: setup
+	@$(ROOT)/scripts/lint --fix
+
+# Until the simulated lab exists: replay a GelSight Mini recording through the driver and show its rate.
+demo: build
+	@$(SOURCE_DEVEL) $(ROOT)/scripts/demo
+
+clean:
+	rm -rf $(BUILD)

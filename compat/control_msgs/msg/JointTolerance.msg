@@ -1,0 +1,5 @@
+# The maximum allowed error of one joint (control_msgs 1.5, kinetic-devel). Units per joint type.
+string name
+float64 position  # in radians or meters (for a revolute or prismatic joint, respectively)
+float64 velocity  # in rad/sec or m/sec
+float64 acceleration  # in rad/sec^2 or m/sec^2

@@ -1,0 +1,79 @@
+"""Helpers shared by the driver's rostests: load the nodelet into a manager, collect what it publishes."""
+import subprocess
+import sys
+import threading
+import time
+
+import rospkg
+import rospy
+from diagnostic_msgs.msg import DiagnosticArray
+from nodelet.srv import NodeletLoad, NodeletUnload
+from sensor_msgs.msg import CameraInfo, Image
+
+
+class Recorder(object):
+    """Keeps every Image and CameraInfo of a namespace and the driver's diagnostics, with arrival times."""
+
+    def __init__(self, ns):
+        self.lock = threading.Lock()
+        self.images, self.arrivals, self.infos, self.diagnostics = [], [], [], []
+        self.subs = [rospy.Subscriber(ns + '/image_raw', Image, self._image, queue_size=500),
+                     rospy.Subscriber(ns + '/camera_info', CameraInfo, self._info, queue_size=500),
+                     rospy.Subscriber('/diagnostics', DiagnosticArray, self._diag, queue_size=50)]
+
+    def _image(self, msg):
+        with self.lock:
+            self.images.append(msg)
+            self.arrivals.append(time.monotonic())
+
+    def _info(self, msg):
+        with self.lock:
+            self.infos.append(msg)
+
+    def _diag(self, msg):
+        with self.lock:
+            self.diagnostics.extend(msg.status)
+
+    def count(self):
+        with self.lock:
+            return len(self.images)
+
+    def statuses(self, hardware_id=None, name_part=''):
+        with self.lock:
+            return [s for s in self.diagnostics
+                    if (hardware_id is None or s.hardware_id == hardware_id) and name_part in s.name]
+
+    def close(self):
+        for s in self.subs:
+            s.unregister()
+
+
+def wait_for(condition, timeout, step=0.05):
+    """Polls condition() until it is true or timeout s pass; returns its last value."""
+    deadline = time.monotonic() + timeout
+    value = condition()
+    while not value and time.monotonic() < deadline and not rospy.is_shutdown():
+        time.sleep(step)
+        value = condition()
+    return value
+
+
+def load_nodelet(manager, name, params):
+    """Sets the nodelet's private parameters and loads gelsight_driver/GelSightNodelet as `name`."""
+    for key, value in params.items():
+        rospy.set_param(name + '/' + key, value)
+    rospy.wait_for_service(manager + '/load_nodelet', 20.0)
+    load = rospy.ServiceProxy(manager + '/load_nodelet', NodeletLoad)
+    return load(name=name, type='gelsight_driver/GelSightNodelet', remap_source_args=[], remap_target_args=[],
+                my_argv=[], bond_id='').success
+
+
+def unload_nodelet(manager, name):
+    unload = rospy.ServiceProxy(manager + '/unload_nodelet', NodeletUnload)
+    return unload(name=name).success
+
+
+def make_video(path, *args):
+    """Runs the package's make_test_video tool (the same one users have)."""
+    tool = rospkg.RosPack().get_path('gelsight_driver') + '/scripts/make_test_video'
+    subprocess.check_call([sys.executable, tool, path] + [str(a) for a in args])

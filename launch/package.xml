@@ -1,0 +1,17 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>tactile_regrasp</name>
+  <version>0.1.0</version>
+  <description>Bringup of the tactile regrasp stack: launch files for the lab robot, the simulated lab and bag replay, their configuration, and system-level tests.</description>
+  <maintainer email="tactile-regrasp@example.org">Tactile regrasp developers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <exec_depend>gelsight_driver</exec_depend>
+  <exec_depend>nodelet</exec_depend>
+  <exec_depend>rotation_detector</exec_depend>
+  <exec_depend>object_size</exec_depend>
+  <exec_depend>regrasp_actions</exec_depend>
+  <exec_depend>tactile_sim</exec_depend>
+  <test_depend>roslaunch</test_depend>
+</package>

@@ -1,0 +1,14 @@
+cmake_minimum_required(VERSION 3.0.2)
+project(regrasp_actions)
+
+find_package(catkin REQUIRED COMPONENTS actionlib_msgs geometry_msgs message_generation)
+
+add_action_files(FILES Regrasp.action)
+generate_messages(DEPENDENCIES actionlib_msgs geometry_msgs)
+
+catkin_package(CATKIN_DEPENDS actionlib_msgs geometry_msgs message_runtime)
+
+if(CATKIN_ENABLE_TESTING)
+  # Names, types, order, constants and md5sums of our interfaces and of the external drivers' (INTERFACES.md).
+  catkin_add_nosetests(test/test_interfaces.py)
+endif()

@@ -1,0 +1,22 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>regrasp_actions</name>
+  <version>0.1.0</version>
+  <description>The Regrasp action: grasp, lift while watching the tactile rotation, put back and regrasp closer to the centre of gravity until the grasp holds. Drives the UR (FollowJointTrajectory) and WSG50 (wsg_50_driver services) drivers.</description>
+  <maintainer email="tactile-regrasp@example.org">Tactile regrasp developers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <build_depend>message_generation</build_depend>
+  <depend>actionlib_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <exec_depend>message_runtime</exec_depend>
+  <exec_depend>control_msgs</exec_depend>
+  <exec_depend>wsg_50_common</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>rotation_detector</exec_depend>
+  <exec_depend>object_size</exec_depend>
+
+  <test_depend>rosunit</test_depend>
+  <test_depend>python3-nose</test_depend>
+</package>
