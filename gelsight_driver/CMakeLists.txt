@@ -20,7 +20,7 @@ catkin_package(
 include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
 # ROS-free core: sources, crop/resize, backoff. Shared, so the node and the nodelet see one exit status.
-add_library(${PROJECT_NAME}_core SHARED src/core/frame_processing.cpp src/core/frame_source.cpp src/core/exit_status.cpp)
+add_library(${PROJECT_NAME}_core SHARED src/core/exit_status.cpp src/core/frame_processing.cpp src/core/frame_source.cpp)
 target_link_libraries(${PROJECT_NAME}_core ${OpenCV_LIBRARIES})
 
 add_library(${PROJECT_NAME}_nodelet src/nodelet/gelsight_nodelet.cpp)
@@ -30,7 +30,7 @@ add_dependencies(${PROJECT_NAME}_nodelet ${catkin_EXPORTED_TARGETS})
 add_executable(${PROJECT_NAME}_node src/node/gelsight_driver_node.cpp)
 target_link_libraries(${PROJECT_NAME}_node ${PROJECT_NAME}_core ${catkin_LIBRARIES})
 
-install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelet ${PROJECT_NAME}_node
+install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_node ${PROJECT_NAME}_nodelet
         ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
         LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
         RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

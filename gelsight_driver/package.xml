@@ -20,6 +20,7 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>rospy</exec_depend>
 
+  <test_depend>roslaunch</test_depend>
   <test_depend>rostest</test_depend>
   <test_depend>rosunit</test_depend>
   <test_depend>gtest</test_depend>

@@ -12,6 +12,8 @@
     <arg name="fps" value="$(arg fps)"/>
     <arg name="crop" value="$(arg crop)"/>
     <arg name="loop" value="$(arg loop)"/>
+    <!-- Every frame of the recording is shown: the replay starts when the monitor has subscribed. -->
+    <arg name="wait_for_subscriber" value="true"/>
   </include>
   <node if="$(arg monitor)" pkg="gelsight_driver" type="frame_monitor" name="frame_monitor"
         args="/gelsight/image_raw --idle 3" output="screen" required="true"/>

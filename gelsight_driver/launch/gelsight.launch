@@ -11,6 +11,7 @@
   <arg name="camera_info_url" default="" doc="calibration file URL, e.g. file:///path/gelsight.yaml"/>
   <arg name="manager" default="gelsight_manager" doc="nodelet manager to load into (started here unless external)"/>
   <arg name="external_manager" default="false" doc="true: load into a manager started elsewhere"/>
+  <arg name="wait_for_subscriber" default="false" doc="replays: hold the first frame until image_raw has a subscriber"/>
   <arg name="ns" default="gelsight"/>
 
   <group ns="$(arg ns)">
@@ -26,6 +27,7 @@
       <param name="crop" type="double" value="$(arg crop)"/>
       <param name="frame_id" value="$(arg frame_id)"/>
       <param name="camera_info_url" value="$(arg camera_info_url)"/>
+      <param name="wait_for_subscriber" value="$(arg wait_for_subscriber)"/>
     </node>
   </group>
 </launch>

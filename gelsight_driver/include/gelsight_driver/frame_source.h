@@ -45,9 +45,9 @@ struct CaptureConfig
   std::string fourcc = "MJPG";  ///< pixel format requested from a V4L2 device; empty = the device's default
   int width = 3280;             ///< capture size requested from a V4L2 device; 0 = the device's default
   int height = 2464;
-  double fps = 25.0;            ///< rate requested from a V4L2 device; 0 = the device's default
-  double open_timeout = 5.0;    ///< s, for streams
-  double read_timeout = 2.0;    ///< s, for streams: a silent stream counts as failed after this
+  double fps = 25.0;          ///< rate requested from a V4L2 device; 0 = the device's default
+  double open_timeout = 5.0;  ///< s, for streams
+  double read_timeout = 2.0;  ///< s, for streams: a silent stream counts as failed after this
 };
 
 /// Outcome of FrameSource::read().

@@ -300,8 +300,9 @@ SourceSpec parseSource(const std::string& source)
   spec.location = trim(source);
   if (spec.location.empty())
   {
-    throw std::invalid_argument("the source is empty; give a device (/dev/video0 or 0), a stream URL, a video file "
-                                "or an image folder");
+    throw std::invalid_argument(
+        "the source is empty; give a device (/dev/video0 or 0), a stream URL, a video file "
+        "or an image folder");
   }
   const std::string& s = spec.location;
   if (std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c); }) && s.size() <= 4)
@@ -398,7 +399,7 @@ std::vector<std::string> listImages(const std::string& folder)
   {
     return files;
   }
-  static const std::vector<std::string> kExtensions = { ".png", ".jpg",  ".jpeg", ".bmp", ".tif",
+  static const std::vector<std::string> kExtensions = { ".png",  ".jpg", ".jpeg", ".bmp", ".tif",
                                                         ".tiff", ".ppm", ".pgm",  ".pnm", ".webp" };
   for (const auto& entry : entries)
   {

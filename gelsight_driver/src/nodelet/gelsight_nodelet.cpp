@@ -62,9 +62,8 @@ private:
         nh.resolveName("image_raw"), *updater_,
         diagnostic_updater::FrequencyStatusParam(&min_rate_, &max_rate_, 0.0, 10),
         diagnostic_updater::TimeStampStatusParam(-1.0, 1.0));
-    diagnostics_timer_ = nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) {
-      updater_->update();
-    });
+    diagnostics_timer_ =
+        nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_->update(); });
 
     image_transport::ImageTransport it(nh);
     image_publisher_ = it.advertise("image_raw", 5);
@@ -119,7 +118,8 @@ private:
 
     if (!(fps_ >= 0.0 && fps_ <= 1000.0))
     {
-      return fatal("Parameter ~fps is " + std::to_string(fps_) + "; it must be in [0, 1000] (0 = the source's own rate)");
+      return fatal("Parameter ~fps is " + std::to_string(fps_) +
+                   "; it must be in [0, 1000] (0 = the source's own rate)");
     }
     if (!capture_.fourcc.empty() && capture_.fourcc.size() != 4)
     {
@@ -191,7 +191,8 @@ private:
 
   bool sleepFor(double seconds)
   {
-    return sleepUntil(Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds)));
+    return sleepUntil(Clock::now() +
+                      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds)));
   }
 
   std::string describe() const { return std::string("GelSight ") + toString(spec_.kind) + " '" + spec_.location + "'"; }
@@ -200,7 +201,7 @@ private:
   {
     Backoff backoff(retry_min_, retry_max_);
     int failed_opens = 0;
-    bool lost = false;  // the live source failed since it last streamed
+    bool lost = false;         // the live source failed since it last streamed
     uint64_t pass_frames = 0;  // frames published since the source was (re)opened or rewound
     Clock::duration period{};
     Clock::time_point due = Clock::now();
@@ -223,9 +224,9 @@ private:
           setState("retrying", error);
           NODELET_ERROR_THROTTLE(10.0, "Cannot open %s: %s. Retrying in %.1f s (attempt %d). %s", describe().c_str(),
                                  error.c_str(), wait, failed_opens,
-                                 spec_.kind == SourceKind::kDevice ?
-                                     "Is it plugged in? List cameras with `v4l2-ctl --list-devices` and set ~source." :
-                                     "Is the stream server running? Check the URL in ~source.");
+                                 spec_.kind == SourceKind::kDevice
+                                     ? "Is it plugged in? List cameras with `v4l2-ctl --list-devices` and set ~source."
+                                     : "Is the stream server running? Check the URL in ~source.");
           if (!sleepFor(wait))
           {
             return;
@@ -425,7 +426,8 @@ private:
     }
     else if (state_ == "starting" || state_ == "waiting")
     {
-      stat.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "%s %s", state_ == "starting" ? "opening" : "waiting for a subscriber to replay", spec_.location.c_str());
+      stat.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "%s %s",
+                    state_ == "starting" ? "opening" : "waiting for a subscriber to replay", spec_.location.c_str());
     }
     else
     {
