@@ -8,5 +8,6 @@ install(FILES gelsight_demo.launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATIO
 
 if(CATKIN_ENABLE_TESTING)
   find_package(roslaunch REQUIRED)
-  roslaunch_add_file_check(gelsight_demo.launch)
+  # Every launch file of this folder; the demo needs a video argument to resolve.
+  roslaunch_add_file_check(. video:=demo.avi)
 endif()
