@@ -8,6 +8,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include <opencv2/core/version.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -164,12 +165,19 @@ private:
 
   bool openStream(std::string& error)
   {
-    const std::vector<int> params = { cv::CAP_PROP_OPEN_TIMEOUT_MSEC, static_cast<int>(capture_.open_timeout * 1000),
-                                      cv::CAP_PROP_READ_TIMEOUT_MSEC, static_cast<int>(capture_.read_timeout * 1000) };
     bool opened = false;
     try
     {
+#if CV_VERSION_MAJOR > 4 || \
+    (CV_VERSION_MAJOR == 4 && (CV_VERSION_MINOR > 5 || (CV_VERSION_MINOR == 5 && CV_VERSION_REVISION >= 2)))
+      const std::vector<int> params = { cv::CAP_PROP_OPEN_TIMEOUT_MSEC, static_cast<int>(capture_.open_timeout * 1000),
+                                        cv::CAP_PROP_READ_TIMEOUT_MSEC,
+                                        static_cast<int>(capture_.read_timeout * 1000) };
       opened = capture_device_.open(spec_.location, cv::CAP_FFMPEG, params);
+#else
+      // OpenCV before 4.5.2 (Ubuntu 20.04 has 4.2) takes no open parameters: FFmpeg's own timeouts apply.
+      opened = capture_device_.open(spec_.location, cv::CAP_FFMPEG);
+#endif
     }
     catch (const cv::Exception& e)
     {
