@@ -6,14 +6,17 @@ find_package(catkin REQUIRED)
 catkin_python_setup()
 catkin_package()
 
-file(GLOB _scripts RELATIVE ${PROJECT_SOURCE_DIR} scripts/*)
-catkin_install_python(PROGRAMS ${_scripts} DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+catkin_install_python(PROGRAMS scripts/fake_kinect scripts/fake_ur_driver scripts/fake_wsg_driver scripts/make_dataset
+                      DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   # Every test/unit/test_*.py: the ROS-free modules, without a master.
   catkin_add_nosetests(test/unit)
   # rostests: one line each.
+  add_rostest(test/sim_world.test)
+  add_rostest(test/fake_kinect.test)
+  add_rostest(test/fake_wsg.test)
   add_rostest(test/fake_ur.test)
 endif()
