@@ -155,6 +155,7 @@ class GelSightRenderer:
         self._drift_color = self.rng.standard_normal(3)
         yy, xx = np.mgrid[0:self.config.height, 0:self.config.width].astype(np.float32)
         self._xx, self._yy = xx, yy
+        self._start = None  # time of the first frame: drift grows from there, whatever clock `time` is on
 
     def _print_grid(self):
         c = self.config
@@ -250,8 +251,11 @@ class GelSightRenderer:
         """Returns (bgr uint8 image, FrameTruth) for one frame."""
         c, e = self.config, self.effects
         img = self.background.copy()
+        if self._start is None:
+            self._start = state.time
         if e.drift:
-            img += (self._drift_color * c.drift * state.time / 10.0).astype(np.float32)
+            elapsed = state.time - self._start
+            img += (self._drift_color * c.drift * elapsed / 10.0).astype(np.float32)
         mask = np.zeros((c.height, c.width), bool)
         imprint = self.imprint(contact, state)
         if imprint is not None and imprint[0].size:

@@ -150,6 +150,14 @@ class EffectsTest(unittest.TestCase):
         d, _ = GelSightRenderer(PRESETS['mini'], quiet, seed=7).render(self.contact, replace(state, time=5.0))
         np.testing.assert_array_equal(c, d)
 
+    def test_drift_counts_from_the_first_frame_on_any_clock(self):
+        # Regression: a frame stamped with ROS time (1.8e9 s) must not drift to saturation.
+        renderer = GelSightRenderer(PRESETS['mini'], Effects(noise=False, flicker=False, compression=False), seed=3)
+        first, _ = renderer.render(None, GelState(time=1.8e9))
+        later, _ = renderer.render(None, GelState(time=1.8e9 + 1.0))
+        self.assertLess(np.abs(first.astype(int) - later.astype(int)).max(), 3)
+        self.assertGreater(first.std(), 10.0)
+
     def test_any_grid_and_size(self):
         for rows, cols, w, h in ((7, 9, 320, 240), (8, 10, 400, 300), (11, 9, 480, 640), (10, 14, 640, 480)):
             cfg = with_sensor('mini', rows=rows, cols=cols, width=w, height=h)
