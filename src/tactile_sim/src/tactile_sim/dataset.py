@@ -36,11 +36,12 @@ def plan(n, seed, sensor='both', mix=(0.45, 0.45, 0.10)):
     return [(i, sensors[i], str(kinds[i]), int(rng.integers(1 << 31))) for i in range(n)]
 
 
-def image_message(image, stamp, seq):
+def image_message(image, stamp, seq=0, frame_id=FRAME_ID):
+    """A bgr8 sensor_msgs/Image of a rendered frame, stamped `stamp` (rospy.Time or seconds)."""
     msg = Image()
-    msg.header.stamp = rospy.Time.from_sec(stamp)
+    msg.header.stamp = stamp if isinstance(stamp, rospy.Time) else rospy.Time.from_sec(stamp)
     msg.header.seq = seq
-    msg.header.frame_id = FRAME_ID
+    msg.header.frame_id = frame_id
     msg.height, msg.width = image.shape[:2]
     msg.encoding = 'bgr8'
     msg.is_bigendian = 0
@@ -59,7 +60,7 @@ def make_grasp(out_dir, index, sensor, kind, seed):
     with rosbag.Bag(os.path.join(out_dir, name + '.part'), 'w') as bag:
         for i, (image, truth, state, gel) in enumerate(episode.simulate(scenario)):
             stamp = rospy.Time.from_sec(START + i / fps)
-            bag.write(IMAGE_TOPIC, image_message(image, stamp.to_sec(), i), stamp)
+            bag.write(IMAGE_TOPIC, image_message(image, stamp, i), stamp)
             record = truth.to_dict()
             record.update(frame=i, slip_translation=state.slip_translation, rotating_slip=state.rotating_slip)
             bag.write(TRUTH_TOPIC, String(data=json.dumps(record)), stamp)

@@ -47,6 +47,7 @@ from std_srvs.srv import SetBool, SetBoolResponse
 from wsg_50_common.msg import Status
 
 from tactile_sim import ur5e
+from tactile_sim.dataset import image_message
 from tactile_sim.physics import ObjectSpec
 from tactile_sim.renderer import PRESETS
 from tactile_sim.world import World, frame_copies
@@ -218,14 +219,7 @@ class SimWorldNode(object):
                 return
             image, truth = self.world.frame(rospy.get_time())
         stamp = rospy.Time.now()
-        msg = Image()
-        msg.header.stamp = stamp
-        msg.header.frame_id = GEL_FRAME
-        msg.height, msg.width = image.shape[:2]
-        msg.encoding = 'bgr8'
-        msg.is_bigendian = 0
-        msg.step = msg.width * 3
-        msg.data = np.ascontiguousarray(image).tobytes()
+        msg = image_message(image, stamp, frame_id=GEL_FRAME)
         try:
             for _ in range(frame_copies(self.fault_rng, self.drop_fraction, self.duplicate_fraction)):
                 self.image_pub.publish(msg)
