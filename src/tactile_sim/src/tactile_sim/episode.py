@@ -8,7 +8,7 @@ translational when it slid by 0.5 mm or more without turning that far, stable ot
 and pure pressing included); the onset is the first frame whose true rotation reaches 0.5 degrees.
 """
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -82,7 +82,7 @@ class Scenario:
 def physics_for(scenario):
     """The physics of a scenario; the contact patch follows the imprint drawn in the image."""
     cfg = scenario.sensor_config()
-    gel = GelSpec(**{k: v for k, v in asdict(scenario.gel).items()})
+    gel = replace(scenario.gel)
     gel.pad_length = 2 * scenario.contact.half_length * cfg.mm_per_px / 1000.0
     gel.pad_height = 2 * scenario.contact.half_width * cfg.mm_per_px / 1000.0
     gel.line_contact = gel.pad_height
@@ -117,12 +117,7 @@ def simulate(scenario, render=True):
             image, truth = renderer.render(c if press > 0 else None, gel)
         else:
             image, truth = None, None
-        yield image, truth, _copy_state(state), gel
-
-
-def _copy_state(state):
-    from dataclasses import replace
-    return replace(state)
+        yield image, truth, replace(state), gel
 
 
 def label(gel_states, physics_states):
