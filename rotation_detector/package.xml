@@ -8,7 +8,18 @@
 
   <buildtool_depend>catkin</buildtool_depend>
   <build_depend>message_generation</build_depend>
-  <depend>std_msgs</depend>
+  <build_depend>cv_bridge</build_depend>
+  <exec_depend>cv_bridge</exec_depend>
   <depend>geometry_msgs</depend>
+  <depend>libopencv-dev</depend>
+  <build_depend>rosbag</build_depend>
+  <exec_depend>rosbag</exec_depend>
+  <build_depend>sensor_msgs</build_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <depend>std_msgs</depend>
   <exec_depend>message_runtime</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>rospy</exec_depend>
+  <test_depend>gtest</test_depend>
 </package>

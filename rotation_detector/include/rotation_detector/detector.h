@@ -1,0 +1,173 @@
+/**
+ * @file detector.h
+ * @brief The rotation detector: reference, markers, contact, stable contact, rotation onset, angle, centre
+ *        of rotation, translation and the contour fallback, frame by frame (METHOD.md sections 1-6).
+ *        No ROS in here: images in, a plain Result out.
+ */
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "rotation_detector/markers.h"
+#include "rotation_detector/motion.h"
+
+namespace rotation_detector
+{
+/// Same values as rotation_detector/RotationState.
+enum class State : uint8_t
+{
+  kNoContact = 0,
+  kContact = 1,
+  kStable = 2,
+  kRotating = 3,
+  kTranslating = 4,
+};
+
+/// What produced the angle; same values as RotationState.METHOD_*.
+enum class Method : uint8_t
+{
+  kNone = 0,
+  kMarkers = 1,
+  kContour = 2,
+};
+
+/// How the angle is measured from the contact markers.
+enum class Estimator
+{
+  kRigid,  ///< robust 2D rigid fit (default)
+  kPaper,  ///< homogeneous least-squares centre of rotation + per-marker angle majority vote
+};
+
+const char* toString(State state);
+
+/// Every threshold of the pipeline. Angles in rad, distances in px, times in frames.
+struct DetectorConfig
+{
+  Estimator estimator = Estimator::kRigid;
+  double rotation_threshold = 5.0 * M_PI / 180.0;  ///< |angle| that makes a ROTATING grasp unstable
+  int reference_frames = 3;                        ///< frames averaged into the reference M0
+  double drift_rate = 0.05;                        ///< weight of each contact-free frame in M0 (lighting drift)
+
+  double contact_threshold = 0.0;   ///< grey levels of |I - M0| for contact; 0 = from the noise (>= 6)
+  double contact_min_area = 0.004;  ///< share of the image a contact must cover
+  int contact_frames = 2;           ///< consecutive frames with contact before CONTACT
+  int release_frames = 3;           ///< consecutive frames without contact before NO_CONTACT
+
+  int soft_stable_frames = 10;  ///< earliest stable contact (the paper's soft stable contact)
+  int hard_stable_frames = 30;  ///< stable contact at the latest (hard stable contact)
+  double stable_motion = 0.2;   ///< px/frame: contact markers this still (and this steady) are stable
+
+  double onset_angle = 0.35 * M_PI / 180.0;  ///< rigid: |angle| that starts ROTATING
+  double onset_translation = 0.12;           ///< share of the grid spacing the contact must shift for TRANSLATING
+  int onset_frames = 2;                      ///< consecutive frames over an onset threshold (debounce)
+  double paper_onset_vector_angle = 8.0 * M_PI / 180.0;  ///< paper: angle between d1 = Ms - M0 and d2 = Mc - M0
+  double paper_onset_magnitude = 0.8;                    ///< paper: px of |Mc - Ms|
+  double paper_onset_fraction = 0.5;                     ///< paper: share of contact markers over a threshold
+
+  int min_contact_markers = 5;                      ///< fewer: the contour method carries the measurement
+  double min_elongation = 1.8;                      ///< contour method: sqrt(l1 / l2) of the contact region, at least
+  double contour_onset_angle = 1.0 * M_PI / 180.0;  ///< contour method: |angle| that starts ROTATING
+  double slip_margin = 2.0 * M_PI / 180.0;          ///< contour turning this much beyond the markers: rotational slip
+  double outlier = 0.12;                            ///< share of the spacing beyond which a marker is down-weighted
+  MarkerDetectorConfig markers;
+
+  /// Empty when usable, else a sentence naming the bad field and its range.
+  std::string validate() const;
+};
+
+/// Why a frame was not processed.
+enum class InputError
+{
+  kNone,
+  kEmpty,
+  kBadType,    ///< not 8-bit gray or BGR
+  kBlack,      ///< mean below 5: lights off or lens covered
+  kSaturated,  ///< mean above 250
+};
+
+const char* toString(InputError error);
+
+/// The verdict on one frame.
+struct Result
+{
+  InputError error = InputError::kNone;  ///< not kNone: the frame was dropped, the rest is the last state
+  bool rereferenced = false;             ///< the image size changed: a new reference is being taken
+  State state = State::kNoContact;
+  bool unstable = false;
+  double angle = 0.0;  ///< rad, since stable contact
+  double direction_confidence = 0.0;
+  cv::Point2d center_of_rotation;  ///< px
+  cv::Point2d translation;         ///< px, mean contact-marker shift since stable contact
+  Method method = Method::kNone;
+  int markers_tracked = 0;
+  int contact_markers = 0;
+  double contact_area = 0.0;   ///< px^2
+  double contact_stamp = 0.0;  ///< 0 = none
+  double stable_stamp = 0.0;
+  double onset_stamp = 0.0;
+  int64_t frame = 0;        ///< frames processed since the reference
+  bool referenced = false;  ///< the reference M0 is taken
+};
+
+class RotationDetector
+{
+public:
+  /// @throws std::invalid_argument when @p config.validate() is not empty.
+  explicit RotationDetector(const DetectorConfig& config = {});
+
+  /// Processes one frame (8-bit BGR or gray) taken at @p stamp seconds.
+  Result process(const cv::Mat& image, double stamp);
+
+  /// Forgets the contact and the reference; the next frames (without contact) make a new one.
+  void reset();
+
+  /// Thresholds can change between frames (dynamic reconfigure); the state is kept.
+  void setConfig(const DetectorConfig& config);
+  const DetectorConfig& config() const { return config_; }
+
+  // For debug drawing.
+  const std::vector<Track>& tracks() const { return tracker_.tracks(); }
+  const cv::Mat& contactMask() const { return contact_mask_; }
+  const std::vector<int>& contactIds() const { return contact_ids_; }
+  const std::vector<cv::Point2d>& stablePositions() const { return stable_positions_; }
+  double spacing() const { return markers_.spacing(); }
+  const Result& last() const { return last_; }
+
+private:
+  void takeReference(double stamp);
+  void updateContact(const cv::Mat& bgr, const cv::Mat& dot_mask);
+  void enterStable(double stamp);
+  void measure(Result& r, double stamp);
+
+  DetectorConfig config_;
+  MarkerDetector markers_;
+  MarkerTracker tracker_;
+  cv::Size size_;
+  int reference_count_ = 0;
+  cv::Mat reference_sum_;   // CV_32FC3
+  cv::Mat reference_;       // CV_32FC3, M0
+  cv::Mat reference_u8_;    // CV_8UC3
+  cv::Mat reference_dots_;  // CV_8U, dilated dot mask of M0
+  double noise_ = 2.0;
+
+  cv::Mat gray_, dots_, diff_, valid_, smooth_, norm_, contact_mask_, work_;
+  int contact_run_ = 0;
+  int release_run_ = 0;
+  int contact_frame_count_ = 0;
+  double last_motion_ = -1.0;
+  int onset_run_ = 0;
+
+  std::vector<cv::Point2d> stable_positions_;
+  std::vector<int> contact_ids_;
+  std::vector<double> contact_weights_;
+  Orientation stable_orientation_;
+  cv::Point2d stable_centroid_;
+
+  Result last_;
+};
+
+}  // namespace rotation_detector

@@ -1,0 +1,520 @@
+#include "rotation_detector/detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+namespace rotation_detector
+{
+const char* toString(State state)
+{
+  switch (state)
+  {
+    case State::kNoContact:
+      return "NO_CONTACT";
+    case State::kContact:
+      return "CONTACT";
+    case State::kStable:
+      return "STABLE";
+    case State::kRotating:
+      return "ROTATING";
+    case State::kTranslating:
+      return "TRANSLATING";
+  }
+  return "?";
+}
+
+const char* toString(InputError error)
+{
+  switch (error)
+  {
+    case InputError::kNone:
+      return "ok";
+    case InputError::kEmpty:
+      return "empty image";
+    case InputError::kBadType:
+      return "not an 8-bit gray or BGR image";
+    case InputError::kBlack:
+      return "all black (sensor LEDs off or lens covered?)";
+    case InputError::kSaturated:
+      return "saturated (exposure too high?)";
+  }
+  return "?";
+}
+
+std::string DetectorConfig::validate() const
+{
+  std::ostringstream e;
+  if (!(rotation_threshold > 0 && rotation_threshold < M_PI / 2))
+    e << "rotation_threshold must be in (0, pi/2) rad";
+  else if (reference_frames < 1 || reference_frames > 100)
+    e << "reference_frames must be in [1, 100]";
+  else if (!(drift_rate >= 0 && drift_rate <= 1))
+    e << "drift_rate must be in [0, 1]";
+  else if (contact_threshold < 0 || contact_threshold > 255)
+    e << "contact_threshold must be in [0, 255] (0 = from the noise)";
+  else if (!(contact_min_area > 0 && contact_min_area < 1))
+    e << "contact_min_area must be a share of the image in (0, 1)";
+  else if (contact_frames < 1 || release_frames < 1 || onset_frames < 1)
+    e << "contact_frames, release_frames and onset_frames must be >= 1";
+  else if (soft_stable_frames < 1 || hard_stable_frames < soft_stable_frames)
+    e << "stable frames must satisfy 1 <= soft_stable_frames <= hard_stable_frames";
+  else if (!(stable_motion > 0))
+    e << "stable_motion must be > 0 px/frame";
+  else if (!(onset_angle > 0 && onset_angle < rotation_threshold))
+    e << "onset_angle must be in (0, rotation_threshold)";
+  else if (!(onset_translation > 0 && onset_translation < 2))
+    e << "onset_translation must be a share of the spacing in (0, 2)";
+  else if (!(paper_onset_fraction > 0 && paper_onset_fraction <= 1))
+    e << "paper_onset_fraction must be in (0, 1]";
+  else if (min_contact_markers < 2)
+    e << "min_contact_markers must be >= 2";
+  else if (!(min_elongation >= 1))
+    e << "min_elongation must be >= 1";
+  else if (!(outlier > 0))
+    e << "outlier must be > 0";
+  return e.str();
+}
+
+RotationDetector::RotationDetector(const DetectorConfig& config) : config_(config), markers_(config.markers)
+{
+  const std::string error = config.validate();
+  if (!error.empty())
+  {
+    throw std::invalid_argument(error);
+  }
+}
+
+void RotationDetector::setConfig(const DetectorConfig& config)
+{
+  const std::string error = config.validate();
+  if (!error.empty())
+  {
+    throw std::invalid_argument(error);
+  }
+  config_ = config;
+}
+
+void RotationDetector::reset()
+{
+  reference_count_ = 0;
+  reference_sum_.release();
+  reference_.release();
+  markers_.forget();
+  tracker_ = MarkerTracker();
+  contact_run_ = release_run_ = contact_frame_count_ = onset_run_ = 0;
+  last_motion_ = -1.0;
+  stable_positions_.clear();
+  contact_ids_.clear();
+  contact_mask_.release();
+  last_ = Result();
+}
+
+Result RotationDetector::process(const cv::Mat& image, double stamp)
+{
+  Result r = last_;
+  r.rereferenced = false;
+  r.error = InputError::kNone;
+  if (image.empty())
+  {
+    r.error = InputError::kEmpty;
+    return r;
+  }
+  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3))
+  {
+    r.error = InputError::kBadType;
+    return r;
+  }
+  cv::Mat bgr;
+  if (image.channels() == 1)
+  {
+    gray_ = image;
+    cv::cvtColor(image, bgr, cv::COLOR_GRAY2BGR);
+  }
+  else
+  {
+    bgr = image;
+    cv::cvtColor(image, gray_, cv::COLOR_BGR2GRAY);
+  }
+  const double mean = cv::mean(gray_)[0];
+  if (mean < 5.0 || mean > 250.0)
+  {
+    r.error = mean < 5.0 ? InputError::kBlack : InputError::kSaturated;
+    return r;
+  }
+  if (size_ != image.size())
+  {
+    const bool had = size_.area() > 0;
+    reset();
+    size_ = image.size();
+    r = Result();
+    r.rereferenced = had;
+  }
+
+  if (!markers_.learnt() || reference_.empty())
+  {
+    cv::Mat f;
+    bgr.convertTo(f, CV_32FC3);
+    if (reference_sum_.empty())
+    {
+      reference_sum_ = cv::Mat::zeros(bgr.size(), CV_32FC3);
+    }
+    reference_sum_ += f;
+    if (++reference_count_ >= config_.reference_frames)
+    {
+      takeReference(stamp);
+    }
+    const bool rereferenced = r.rereferenced;
+    r = Result();
+    r.referenced = !reference_.empty();
+    last_ = r;
+    r.rereferenced = rereferenced;
+    return r;
+  }
+
+  const std::vector<Blob> blobs = markers_.detect(gray_, &dots_);
+  tracker_.update(blobs, 0.5 * markers_.spacing());
+  r.markers_tracked = tracker_.found();
+  ++r.frame;
+  updateContact(bgr, dots_);
+  r.contact_area = cv::countNonZero(contact_mask_);
+  const bool touching = r.contact_area >= config_.contact_min_area * size_.area();
+
+  switch (r.state)
+  {
+    case State::kNoContact:
+      contact_run_ = touching ? contact_run_ + 1 : 0;
+      if (contact_run_ >= config_.contact_frames)
+      {
+        r.state = State::kContact;
+        r.contact_stamp = stamp;
+        contact_frame_count_ = contact_run_;
+        last_motion_ = -1.0;
+        release_run_ = 0;
+      }
+      else if (config_.drift_rate > 0)
+      {
+        // Nothing touches: let the reference follow slow lighting drift.
+        bgr.convertTo(work_, CV_32FC3);
+        cv::accumulateWeighted(work_, reference_, config_.drift_rate);
+        reference_.convertTo(reference_u8_, CV_8UC3);
+      }
+      break;
+    case State::kContact:
+    {
+      ++contact_frame_count_;
+      // Motion of the markers inside the contact, frame to frame.
+      double sum = 0.0;
+      int n = 0;
+      for (const Track& t : tracker_.tracks())
+      {
+        const cv::Point ip(cvRound(t.position.x), cvRound(t.position.y));
+        if (t.found && ip.inside(cv::Rect(0, 0, size_.width, size_.height)) && contact_mask_.at<uint8_t>(ip))
+        {
+          sum += cv::norm(t.velocity);
+          ++n;
+        }
+      }
+      const double motion = n ? sum / n : 0.0;
+      const bool steady = last_motion_ >= 0 && motion < config_.stable_motion &&
+                          std::abs(motion - last_motion_) < config_.stable_motion;
+      last_motion_ = motion;
+      if ((contact_frame_count_ >= config_.soft_stable_frames && steady) ||
+          contact_frame_count_ >= config_.hard_stable_frames)
+      {
+        r.state = State::kStable;
+        r.stable_stamp = stamp;
+        enterStable(stamp);
+      }
+      break;
+    }
+    default:
+      break;
+  }
+
+  if (r.state != State::kNoContact)
+  {
+    release_run_ = touching ? 0 : release_run_ + 1;
+    if (release_run_ >= config_.release_frames)
+    {
+      // Let go: back to waiting for contact; `unstable` stays latched until reset().
+      const bool unstable = r.unstable;
+      r = Result();
+      r.referenced = true;
+      r.unstable = unstable;
+      r.frame = last_.frame + 1;
+      r.markers_tracked = tracker_.found();
+      contact_run_ = onset_run_ = 0;
+      stable_positions_.clear();
+      contact_ids_.clear();
+    }
+  }
+
+  if (r.state == State::kStable || r.state == State::kRotating || r.state == State::kTranslating)
+  {
+    measure(r, stamp);
+  }
+  r.referenced = true;
+  last_ = r;
+  return r;
+}
+
+void RotationDetector::takeReference(double stamp)
+{
+  (void)stamp;
+  reference_ = reference_sum_ / static_cast<double>(reference_count_);
+  reference_.convertTo(reference_u8_, CV_8UC3);
+  cv::Mat gray;
+  cv::cvtColor(reference_u8_, gray, cv::COLOR_BGR2GRAY);
+  std::vector<Blob> blobs = markers_.detect(gray);
+  if (!markers_.learn(blobs))
+  {
+    // Too few dots to learn from: try again with the next frames.
+    reference_.release();
+    reference_sum_.release();
+    reference_count_ = 0;
+    return;
+  }
+  blobs = markers_.detect(gray, &reference_dots_);
+  cv::dilate(reference_dots_, reference_dots_, cv::Mat(), cv::Point(-1, -1), 2);
+  tracker_.reset(blobs);
+  noise_ = 2.0;
+}
+
+void RotationDetector::updateContact(const cv::Mat& bgr, const cv::Mat& dot_mask)
+{
+  // Flicker: a global gain between the frame and the reference, from a sparse robust sample.
+  std::vector<float> ratios;
+  ratios.reserve(1200);
+  const int step = std::max(4, static_cast<int>(std::sqrt(size_.area() / 1000.0)));
+  for (int y = step / 2; y < size_.height; y += step)
+  {
+    const cv::Vec3b* a = bgr.ptr<cv::Vec3b>(y);
+    const cv::Vec3b* b = reference_u8_.ptr<cv::Vec3b>(y);
+    for (int x = step / 2; x < size_.width; x += step)
+    {
+      const float ref = b[x][0] + b[x][1] + b[x][2];
+      if (ref > 30)
+      {
+        ratios.push_back((a[x][0] + a[x][1] + a[x][2]) / ref);
+      }
+    }
+  }
+  double gain = 1.0;
+  if (!ratios.empty())
+  {
+    std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+    gain = ratios[ratios.size() / 2];
+  }
+  cv::Mat scaled;
+  reference_u8_.convertTo(scaled, CV_8UC3, gain);
+  cv::absdiff(bgr, scaled, work_);
+  // Contact map: the largest change over the colour channels (the paper), with the dots masked out.
+  cv::Mat channels[3];
+  cv::split(work_, channels);
+  cv::max(channels[0], channels[1], diff_);
+  cv::max(diff_, channels[2], diff_);
+  cv::Mat dots;
+  cv::dilate(dot_mask, dots, cv::Mat(), cv::Point(-1, -1), 2);
+  cv::bitwise_or(dots, reference_dots_, dots);
+  diff_.setTo(0, dots);
+  cv::bitwise_not(dots, valid_);
+  // Smooth over the valid pixels only, so that masked dots leave no holes.
+  const int k = std::max(3, static_cast<int>(markers_.spacing() * 0.3) | 1);
+  cv::blur(diff_, smooth_, cv::Size(k, k));
+  cv::blur(valid_, norm_, cv::Size(k, k));
+  cv::Mat smooth_f, norm_f;
+  smooth_.convertTo(smooth_f, CV_32F);
+  norm_.convertTo(norm_f, CV_32F, 1.0 / 255.0);
+  smooth_f /= cv::max(norm_f, 0.05f);
+
+  double threshold = config_.contact_threshold;
+  if (threshold <= 0)
+  {
+    threshold = std::max(6.0, 4.0 * noise_);
+  }
+  cv::Mat mask;
+  cv::compare(smooth_f, threshold, mask, cv::CMP_GT);
+  cv::morphologyEx(mask, mask, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5)));
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  contact_mask_ = cv::Mat::zeros(size_, CV_8U);
+  const double min_area = config_.contact_min_area * size_.area();
+  for (size_t i = 0; i < contours.size(); ++i)
+  {
+    if (cv::contourArea(contours[i]) >= 0.5 * min_area)
+    {
+      cv::drawContours(contact_mask_, contours, static_cast<int>(i), cv::Scalar(255), cv::FILLED);
+    }
+  }
+  if (last_.state == State::kNoContact && cv::countNonZero(contact_mask_) == 0)
+  {
+    // Learn the noise of the contact map while nothing touches: the 99th percentile of the smoothed map.
+    cv::Mat small;
+    smooth_f.convertTo(small, CV_8U);
+    int hist[256] = { 0 };
+    for (int y = 0; y < small.rows; y += 2)
+    {
+      const uint8_t* row = small.ptr<uint8_t>(y);
+      for (int x = 0; x < small.cols; x += 2)
+      {
+        ++hist[row[x]];
+      }
+    }
+    int total = 0;
+    for (int v : hist)
+      total += v;
+    int count = 0, level = 0;
+    for (; level < 255; ++level)
+    {
+      count += hist[level];
+      if (count >= 0.99 * total)
+        break;
+    }
+    noise_ = 0.9 * noise_ + 0.1 * (level / 2.0);
+  }
+}
+
+void RotationDetector::enterStable(double stamp)
+{
+  (void)stamp;
+  const auto& tracks = tracker_.tracks();
+  stable_positions_.assign(tracks.size(), cv::Point2d());
+  contact_ids_.clear();
+  contact_weights_.clear();
+  cv::Mat dilated, inside;
+  cv::dilate(contact_mask_, dilated, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(7, 7)));
+  // Depth inside the contact: the stick region is its interior, the rim lags behind.
+  cv::distanceTransform(dilated, inside, cv::DIST_L2, 3);
+  const double depth_scale = std::max(1.0, 0.6 * markers_.spacing());
+  for (size_t i = 0; i < tracks.size(); ++i)
+  {
+    stable_positions_[i] = tracks[i].position;
+    const cv::Point ip(cvRound(tracks[i].position.x), cvRound(tracks[i].position.y));
+    if (tracks[i].found && ip.inside(cv::Rect(0, 0, size_.width, size_.height)) && dilated.at<uint8_t>(ip))
+    {
+      contact_ids_.push_back(static_cast<int>(i));
+      contact_weights_.push_back(std::min(1.0, std::max(0.15, inside.at<float>(ip) / depth_scale)));
+    }
+  }
+  stable_orientation_ = outlineOrientation(contact_mask_);
+  onset_run_ = 0;
+}
+
+void RotationDetector::measure(Result& r, double stamp)
+{
+  const auto& tracks = tracker_.tracks();
+  std::vector<cv::Point2d> from, to;
+  std::vector<double> weights;
+  std::vector<cv::Point2d> m0;
+  for (size_t k = 0; k < contact_ids_.size(); ++k)
+  {
+    const Track& t = tracks[contact_ids_[k]];
+    if (t.found)
+    {
+      from.push_back(stable_positions_[contact_ids_[k]]);
+      to.push_back(t.position);
+      weights.push_back(contact_weights_[k]);
+      m0.push_back(t.reference);
+    }
+  }
+  r.contact_markers = static_cast<int>(from.size());
+  const double spacing = markers_.spacing();
+  const TranslationFit shift = fitTranslation(from, to);
+  r.translation = shift.mean;
+
+  double angle = 0.0;
+  bool rotation_seen = false;
+  if (r.contact_markers >= config_.min_contact_markers)
+  {
+    r.method = Method::kMarkers;
+    if (config_.estimator == Estimator::kRigid)
+    {
+      const RigidFit fit = fitRigid(from, to, weights, config_.outlier * spacing);
+      angle = fit.angle;
+      r.center_of_rotation = fit.hasCenter(0.5 * M_PI / 180.0) ? fit.center() : fit.centroid_from;
+      const AngleVote vote = voteAngle(from, to, r.center_of_rotation);
+      r.direction_confidence =
+          vote.valid ? (std::signbit(vote.angle) == std::signbit(angle) ? vote.confidence : 1.0 - vote.confidence)
+                     : 0.0;
+      rotation_seen = std::abs(angle) >= config_.onset_angle;
+    }
+    else
+    {
+      const CenterFit center = fitCenter(from, to);
+      if (center.valid)
+      {
+        const AngleVote vote = voteAngle(from, to, center.center);
+        r.center_of_rotation = center.center;
+        r.direction_confidence = vote.confidence;
+        // A near-even split is the paper's radial/static false positive: not rotating.
+        angle = vote.valid && vote.confidence >= 0.6 ? vote.angle : 0.0;
+      }
+      // The paper's onset: d1 = Ms - M0 and d2 = Mc - M0 differ in direction, or |Mc - Ms| is large.
+      int over = 0;
+      for (size_t i = 0; i < from.size(); ++i)
+      {
+        const cv::Point2d d1 = from[i] - m0[i], d2 = to[i] - m0[i];
+        bool hit = cv::norm(to[i] - from[i]) >= config_.paper_onset_magnitude;
+        if (cv::norm(d1) > 1.0 && cv::norm(d2) > 1.0)
+        {
+          const double c = d1.dot(d2) / (cv::norm(d1) * cv::norm(d2));
+          hit = hit || std::acos(std::max(-1.0, std::min(1.0, c))) >= config_.paper_onset_vector_angle;
+        }
+        over += hit ? 1 : 0;
+      }
+      rotation_seen = !from.empty() && over >= config_.paper_onset_fraction * from.size() && angle != 0.0;
+    }
+  }
+  else
+  {
+    // Too few markers inside: follow the contact region's principal axis instead.
+    const Orientation now = outlineOrientation(contact_mask_);
+    if (now.valid && stable_orientation_.valid && now.elongation >= config_.min_elongation &&
+        stable_orientation_.elongation >= config_.min_elongation)
+    {
+      r.method = Method::kContour;
+      angle = wrapHalfTurn(now.angle - stable_orientation_.angle);
+      r.center_of_rotation = now.centroid;
+      r.direction_confidence = 1.0;
+      rotation_seen = std::abs(angle) >= config_.contour_onset_angle;
+    }
+    else
+    {
+      r.method = Method::kNone;
+    }
+  }
+
+  const bool shifted = shift.magnitude >= config_.onset_translation * spacing;
+  if (r.state == State::kStable)
+  {
+    onset_run_ = (rotation_seen || shifted) ? onset_run_ + 1 : 0;
+    if (onset_run_ >= config_.onset_frames)
+    {
+      r.onset_stamp = stamp;
+      r.state = rotation_seen ? State::kRotating : State::kTranslating;
+    }
+  }
+  else
+  {
+    r.state = rotation_seen || (!shifted && r.state == State::kRotating) ? State::kRotating : State::kTranslating;
+  }
+  if (r.state == State::kStable)
+  {
+    // Before the onset the reported angle stays 0: below the onset thresholds it is noise.
+    r.angle = 0.0;
+  }
+  else
+  {
+    r.angle = angle;
+  }
+  if (r.state == State::kRotating && std::abs(r.angle) >= config_.rotation_threshold)
+  {
+    r.unstable = true;
+  }
+}
+
+}  // namespace rotation_detector

@@ -1,0 +1,301 @@
+#include "rotation_detector/markers.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <tuple>
+
+#include <opencv2/imgproc.hpp>
+
+namespace rotation_detector
+{
+namespace
+{
+double median(std::vector<double> v)
+{
+  if (v.empty())
+  {
+    return 0.0;
+  }
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+}  // namespace
+
+double medianNearestDistance(const std::vector<cv::Point2d>& points)
+{
+  if (points.size() < 2)
+  {
+    return 0.0;
+  }
+  std::vector<double> nearest;
+  nearest.reserve(points.size());
+  for (size_t i = 0; i < points.size(); ++i)
+  {
+    double best = std::numeric_limits<double>::max();
+    for (size_t j = 0; j < points.size(); ++j)
+    {
+      if (i != j)
+      {
+        best = std::min(best, cv::norm(points[i] - points[j]));
+      }
+    }
+    nearest.push_back(best);
+  }
+  return median(nearest);
+}
+
+std::vector<Blob> MarkerDetector::detect(const cv::Mat& gray, cv::Mat* dot_mask)
+{
+  CV_Assert(gray.type() == CV_8UC1);
+  const int w = gray.cols, h = gray.rows;
+  // The background is a box blur about two spacings wide: dots vanish in it, the lighting does not.
+  const double spacing = learnt_ ? spacing_ : std::min(w, h) / 7.0;
+  int k = static_cast<int>(2 * spacing) | 1;
+  k = std::max(7, std::min(k, (std::min(w, h) / 2) | 1));
+  cv::blur(gray, background_, cv::Size(k, k), cv::Point(-1, -1), cv::BORDER_REPLICATE);
+  cv::subtract(background_, gray, dark_);  // saturates at 0: only darker than the background
+
+  double threshold = config_.threshold > 0 ? config_.threshold : threshold_;
+  if (!learnt_ && config_.threshold <= 0)
+  {
+    // Before learning: a share of the darkest response (robust 99.5th percentile).
+    int hist[256] = { 0 };
+    for (int y = 0; y < h; ++y)
+    {
+      const uint8_t* row = dark_.ptr<uint8_t>(y);
+      for (int x = 0; x < w; ++x)
+      {
+        ++hist[row[x]];
+      }
+    }
+    const int target = static_cast<int>(0.005 * w * h);
+    int count = 0, level = 255;
+    for (; level > 0; --level)
+    {
+      count += hist[level];
+      if (count >= target)
+      {
+        break;
+      }
+    }
+    threshold = std::max(8.0, 0.4 * level);
+  }
+  cv::threshold(dark_, mask_, threshold, 255, cv::THRESH_BINARY);
+  if (dot_mask)
+  {
+    mask_.copyTo(*dot_mask);
+  }
+  const int n = cv::connectedComponentsWithStats(mask_, labels_, stats_, centroids_, 8, CV_32S);
+
+  const double min_area = config_.min_area > 0 ? config_.min_area : (learnt_ ? min_area_ : 4.0);
+  const double max_area =
+      config_.max_area > 0 ? config_.max_area : (learnt_ ? max_area_ : 0.25 * spacing * spacing * 3.2);
+  std::vector<Blob> blobs;
+  blobs.reserve(n);
+  for (int i = 1; i < n; ++i)
+  {
+    const int* s = stats_.ptr<int>(i);
+    const int bx = s[cv::CC_STAT_LEFT], by = s[cv::CC_STAT_TOP], bw = s[cv::CC_STAT_WIDTH], bh = s[cv::CC_STAT_HEIGHT],
+              area = s[cv::CC_STAT_AREA];
+    if (area < min_area || area > max_area)
+    {
+      continue;
+    }
+    // Dots cut by the image border have biased centres: leave them out.
+    if (bx == 0 || by == 0 || bx + bw == w || by + bh == h)
+    {
+      continue;
+    }
+    const double aspect = static_cast<double>(std::max(bw, bh)) / std::max(1, std::min(bw, bh));
+    if (aspect > config_.max_aspect || area < config_.min_fill * bw * bh)
+    {
+      continue;
+    }
+    double sw = 0, sx = 0, sy = 0, peak = 0;
+    for (int y = by; y < by + bh; ++y)
+    {
+      const int* lab = labels_.ptr<int>(y);
+      const uint8_t* d = dark_.ptr<uint8_t>(y);
+      for (int x = bx; x < bx + bw; ++x)
+      {
+        if (lab[x] == i)
+        {
+          const double v = d[x];
+          sw += v;
+          sx += v * x;
+          sy += v * y;
+          peak = std::max(peak, v);
+        }
+      }
+    }
+    if (sw <= 0)
+    {
+      continue;
+    }
+    blobs.push_back({ cv::Point2d(sx / sw, sy / sw), static_cast<double>(area), peak });
+  }
+  return blobs;
+}
+
+bool MarkerDetector::learn(const std::vector<Blob>& reference)
+{
+  if (reference.size() < 4)
+  {
+    return false;
+  }
+  std::vector<double> areas, peaks;
+  std::vector<cv::Point2d> points;
+  for (const auto& b : reference)
+  {
+    areas.push_back(b.area);
+    peaks.push_back(b.peak);
+    points.push_back(b.center);
+  }
+  dot_area_ = median(areas);
+  spacing_ = medianNearestDistance(points);
+  threshold_ = std::max(6.0, 0.4 * median(peaks));
+  min_area_ = 0.3 * dot_area_;
+  // Dots grow when they stretch under shear and when they merge less with the background.
+  max_area_ = 3.0 * dot_area_;
+  learnt_ = spacing_ > 0;
+  return learnt_;
+}
+
+void MarkerTracker::reset(const std::vector<Blob>& reference)
+{
+  tracks_.clear();
+  tracks_.reserve(reference.size());
+  for (const auto& b : reference)
+  {
+    Track t;
+    t.reference = t.position = b.center;
+    tracks_.push_back(t);
+  }
+}
+
+int MarkerTracker::found() const
+{
+  return static_cast<int>(std::count_if(tracks_.begin(), tracks_.end(), [](const Track& t) { return t.found; }));
+}
+
+void MarkerTracker::update(const std::vector<Blob>& blobs, double gate)
+{
+  const size_t nt = tracks_.size(), nb = blobs.size();
+  std::vector<cv::Point2d> predicted(nt);
+  for (size_t i = 0; i < nt; ++i)
+  {
+    predicted[i] = tracks_[i].position + tracks_[i].velocity;
+  }
+  std::vector<int> match(nt, -1);
+  std::vector<char> taken(nb, 0);
+
+  auto assign = [&](const std::vector<size_t>& which, const std::vector<cv::Point2d>& pred)
+  {
+    std::vector<std::tuple<double, size_t, size_t>> pairs;
+    const double gate2 = gate * gate;
+    for (size_t i : which)
+    {
+      for (size_t j = 0; j < nb; ++j)
+      {
+        if (taken[j])
+        {
+          continue;
+        }
+        const cv::Point2d d = blobs[j].center - pred[i];
+        const double d2 = d.dot(d);
+        if (d2 <= gate2)
+        {
+          pairs.emplace_back(d2, i, j);
+        }
+      }
+    }
+    std::sort(pairs.begin(), pairs.end());
+    for (const auto& p : pairs)
+    {
+      const size_t i = std::get<1>(p), j = std::get<2>(p);
+      if (match[i] < 0 && !taken[j])
+      {
+        match[i] = static_cast<int>(j);
+        taken[j] = 1;
+      }
+    }
+  };
+
+  std::vector<size_t> all(nt);
+  for (size_t i = 0; i < nt; ++i)
+  {
+    all[i] = i;
+  }
+  assign(all, predicted);
+
+  // Second pass: correct the unmatched predictions by the flow residual of the nearest matched markers
+  // (a sudden shift that the velocity prior did not foresee).
+  std::vector<size_t> unmatched;
+  std::vector<cv::Point2d> residual(nt);
+  for (size_t i = 0; i < nt; ++i)
+  {
+    if (match[i] >= 0)
+    {
+      residual[i] = blobs[match[i]].center - predicted[i];
+    }
+    else
+    {
+      unmatched.push_back(i);
+    }
+  }
+  if (!unmatched.empty() && unmatched.size() < nt)
+  {
+    std::vector<cv::Point2d> corrected = predicted;
+    for (size_t i : unmatched)
+    {
+      std::vector<std::pair<double, size_t>> near;
+      for (size_t j = 0; j < nt; ++j)
+      {
+        if (match[j] >= 0)
+        {
+          near.emplace_back(cv::norm(predicted[j] - predicted[i]), j);
+        }
+      }
+      const size_t k = std::min<size_t>(4, near.size());
+      std::partial_sort(near.begin(), near.begin() + k, near.end());
+      std::vector<double> rx, ry;
+      for (size_t q = 0; q < k; ++q)
+      {
+        rx.push_back(residual[near[q].second].x);
+        ry.push_back(residual[near[q].second].y);
+      }
+      corrected[i] = predicted[i] + cv::Point2d(median(rx), median(ry));
+    }
+    assign(unmatched, corrected);
+    for (size_t i : unmatched)
+    {
+      predicted[i] = corrected[i];
+    }
+  }
+
+  for (size_t i = 0; i < nt; ++i)
+  {
+    Track& t = tracks_[i];
+    if (match[i] >= 0)
+    {
+      const cv::Point2d p = blobs[match[i]].center;
+      t.velocity = t.found ? p - t.position : p - t.position;
+      t.position = p;
+      t.found = true;
+      t.lost_frames = 0;
+    }
+    else
+    {
+      t.position = predicted[i];
+      t.found = false;
+      ++t.lost_frames;
+      if (t.lost_frames > 3)
+      {
+        t.velocity *= 0.5;
+      }
+    }
+  }
+}
+
+}  // namespace rotation_detector

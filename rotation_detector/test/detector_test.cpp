@@ -1,0 +1,285 @@
+// The pipeline on synthetic GelSight-like frames: states, angle, translation, pressing, bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include <opencv2/imgproc.hpp>
+
+#include "rotation_detector/detector.h"
+
+using namespace rotation_detector;
+
+namespace
+{
+constexpr double kDeg = M_PI / 180.0;
+
+/// A lit gel with a 7x9 (or 10x14) dot grid; inside the contact rectangle the dots turn by @p angle about the
+/// contact centre, shift by @p shift and spread by @p spread (pressing), and the imprint is brighter.
+class Gel
+{
+public:
+  Gel(int w = 320, int h = 240, int rows = 7, int cols = 9) : w_(w), h_(h)
+  {
+    const double s = std::min(w / (cols + 0.5), h / (rows + 0.5));
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c)
+        dots_.emplace_back(w / 2.0 + (c - (cols - 1) / 2.0) * s, h / 2.0 + (r - (rows - 1) / 2.0) * s);
+    radius_ = 0.17 * s;
+    contact_ = cv::Rect2d(w * 0.2, h * 0.3, w * 0.6, h * 0.4);
+  }
+
+  cv::Mat frame(bool touching, double angle = 0.0, cv::Point2d shift = {}, double spread = 0.0, unsigned seed = 0)
+  {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> noise(0.0, 1.0);
+    cv::Mat img(h_, w_, CV_8UC3);
+    for (int y = 0; y < h_; ++y)
+      for (int x = 0; x < w_; ++x)
+        img.at<cv::Vec3b>(y, x) = cv::Vec3b(150 + 50 * x / w_, 130 + 40 * y / h_, 110);
+    const cv::Point2d c(contact_.x + contact_.width / 2, contact_.y + contact_.height / 2);
+    if (touching)
+    {
+      cv::RotatedRect imprint(cv::Point2f(c.x + shift.x, c.y + shift.y), cv::Size2f(contact_.width, contact_.height),
+                              static_cast<float>(angle / kDeg));
+      cv::Point2f p[4];
+      imprint.points(p);
+      std::vector<cv::Point> poly(p, p + 4);
+      cv::fillConvexPoly(img, poly, cv::Scalar(185, 170, 150), cv::LINE_AA);
+    }
+    for (const auto& d : dots_)
+    {
+      cv::Point2d q = d;
+      if (touching && contact_.contains(d))
+      {
+        const cv::Point2d v = d - c;
+        q = c +
+            cv::Point2d(std::cos(angle) * v.x - std::sin(angle) * v.y, std::sin(angle) * v.x + std::cos(angle) * v.y);
+        q += shift + spread * v;
+      }
+      cv::circle(img, cv::Point(cvRound(q.x * 16), cvRound(q.y * 16)), cvRound(radius_ * 16), cv::Scalar(40, 40, 40),
+                 cv::FILLED, cv::LINE_AA, 4);
+    }
+    cv::Mat n(img.size(), CV_16SC3);
+    cv::randn(n, 0, 1.5);
+    cv::Mat out;
+    img.convertTo(out, CV_16SC3);
+    out += n;
+    out.convertTo(img, CV_8UC3);
+    return img;
+  }
+
+private:
+  int w_, h_;
+  double radius_;
+  std::vector<cv::Point2d> dots_;
+  cv::Rect2d contact_;
+};
+
+/// Runs frames through the detector: idle, press, hold, then `motion(k)` for k = 1..n; returns every result.
+template <typename Motion>
+std::vector<Result> grasp(RotationDetector& d, Gel& gel, int n, Motion motion, double fps = 25.0)
+{
+  std::vector<Result> out;
+  int f = 0;
+  for (int i = 0; i < 5; ++i, ++f)
+    out.push_back(d.process(gel.frame(false, 0, {}, 0, f), f / fps));
+  for (int i = 0; i < 20; ++i, ++f)
+    out.push_back(d.process(gel.frame(true, 0, {}, 0, f), f / fps));
+  for (int k = 1; k <= n; ++k, ++f)
+  {
+    double angle;
+    cv::Point2d shift;
+    double spread;
+    motion(k, angle, shift, spread);
+    out.push_back(d.process(gel.frame(true, angle, shift, spread, f), f / fps));
+  }
+  return out;
+}
+}  // namespace
+
+TEST(Detector, StatesThroughARotatingGrasp)
+{
+  Gel gel;
+  RotationDetector d;
+  const auto r = grasp(d, gel, 20,
+                       [](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         a = 0.5 * kDeg * k;
+                         s = {};
+                         sp = 0;
+                       });
+  EXPECT_EQ(r[1].state, State::kNoContact);
+  EXPECT_EQ(r[4].state, State::kNoContact);
+  EXPECT_TRUE(r[4].referenced);
+  EXPECT_EQ(r[7].state, State::kContact);
+  EXPECT_EQ(r[24].state, State::kStable);
+  EXPECT_GT(r[24].contact_markers, 5);
+  EXPECT_EQ(r.back().state, State::kRotating);
+  EXPECT_EQ(r.back().method, Method::kMarkers);
+  EXPECT_NEAR(r.back().angle, 10.0 * kDeg, 0.3 * kDeg);
+  EXPECT_TRUE(r.back().unstable);
+  EXPECT_GT(r.back().direction_confidence, 0.9);
+  EXPECT_NEAR(r.back().center_of_rotation.x, 160.0, 3.0);
+  EXPECT_NEAR(r.back().center_of_rotation.y, 120.0, 3.0);
+  // Onset within two frames of the first 0.5 degree, and unstable only from 5 degrees on.
+  int onset = -1, first_unstable = -1;
+  for (size_t i = 25; i < r.size(); ++i)
+  {
+    if (onset < 0 && r[i].state == State::kRotating)
+      onset = static_cast<int>(i) - 24;
+    if (first_unstable < 0 && r[i].unstable)
+      first_unstable = static_cast<int>(i) - 24;
+  }
+  EXPECT_LE(onset, 3);
+  EXPECT_GE(first_unstable, 10);
+  EXPECT_LE(first_unstable, 11);
+}
+
+TEST(Detector, CounterClockwiseRotationHasANegativeAngle)
+{
+  Gel gel;
+  RotationDetector d;
+  const auto r = grasp(d, gel, 12,
+                       [](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         a = -0.5 * kDeg * k;
+                         s = {};
+                         sp = 0;
+                       });
+  EXPECT_NEAR(r.back().angle, -6.0 * kDeg, 0.3 * kDeg);
+  EXPECT_TRUE(r.back().unstable);
+}
+
+TEST(Detector, PaperMethodAgrees)
+{
+  Gel gel;
+  DetectorConfig c;
+  c.estimator = Estimator::kPaper;
+  RotationDetector d(c);
+  const auto r = grasp(d, gel, 16,
+                       [](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         a = 0.5 * kDeg * k;
+                         s = {};
+                         sp = 0;
+                       });
+  EXPECT_EQ(r.back().state, State::kRotating);
+  EXPECT_NEAR(r.back().angle, 8.0 * kDeg, 0.6 * kDeg);
+}
+
+TEST(Detector, TranslationIsNotRotation)
+{
+  Gel gel;
+  RotationDetector d;
+  const auto r = grasp(d, gel, 15,
+                       [](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         a = 0;
+                         s = cv::Point2d(0, 0.6 * k);
+                         sp = 0;
+                       });
+  EXPECT_EQ(r.back().state, State::kTranslating);
+  EXPECT_NEAR(r.back().translation.y, 9.0, 0.5);
+  EXPECT_NEAR(r.back().angle, 0.0, 0.3 * kDeg);
+  EXPECT_FALSE(r.back().unstable);
+}
+
+TEST(Detector, PressingIsNotRotation)
+{
+  Gel gel;
+  RotationDetector d;
+  const auto r = grasp(d, gel, 15,
+                       [](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         a = 0;
+                         s = {};
+                         sp = 0.002 * k;
+                       });
+  for (const auto& x : r)
+  {
+    EXPECT_NE(x.state, State::kRotating);
+    EXPECT_FALSE(x.unstable);
+  }
+}
+
+TEST(Detector, LargerSensorAndGrid)
+{
+  Gel gel(640, 480, 10, 14);
+  RotationDetector d;
+  const auto r = grasp(d, gel, 20,
+                       [](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         a = -0.4 * kDeg * k;
+                         s = cv::Point2d(0.1 * k, 0.1 * k);
+                         sp = 0;
+                       });
+  EXPECT_EQ(r.back().state, State::kRotating);
+  EXPECT_NEAR(r.back().angle, -8.0 * kDeg, 0.3 * kDeg);
+}
+
+TEST(Detector, BadInputIsReportedAndDropped)
+{
+  Gel gel;
+  RotationDetector d;
+  for (int i = 0; i < 6; ++i)
+    d.process(gel.frame(false, 0, {}, 0, i), i * 0.04);
+  const Result before = d.last();
+  EXPECT_EQ(d.process(cv::Mat(), 1.0).error, InputError::kEmpty);
+  EXPECT_EQ(d.process(cv::Mat(240, 320, CV_16UC3, cv::Scalar(100, 100, 100)), 1.0).error, InputError::kBadType);
+  EXPECT_EQ(d.process(cv::Mat(240, 320, CV_8UC2, cv::Scalar(100, 100)), 1.0).error, InputError::kBadType);
+  EXPECT_EQ(d.process(cv::Mat::zeros(240, 320, CV_8UC3), 1.0).error, InputError::kBlack);
+  EXPECT_EQ(d.process(cv::Mat(240, 320, CV_8UC3, cv::Scalar(255, 255, 255)), 1.0).error, InputError::kSaturated);
+  EXPECT_EQ(d.last().frame, before.frame);
+  EXPECT_EQ(d.last().state, State::kNoContact);
+  // Gray input works.
+  cv::Mat gray;
+  cv::cvtColor(gel.frame(false), gray, cv::COLOR_BGR2GRAY);
+  EXPECT_EQ(d.process(gray, 1.1).error, InputError::kNone);
+}
+
+TEST(Detector, SizeChangeTakesANewReference)
+{
+  Gel small, large(640, 480, 10, 14);
+  RotationDetector d;
+  for (int i = 0; i < 6; ++i)
+    d.process(small.frame(false, 0, {}, 0, i), i * 0.04);
+  const Result r = d.process(large.frame(false), 1.0);
+  EXPECT_TRUE(r.rereferenced);
+  EXPECT_FALSE(r.unstable);
+  EXPECT_EQ(r.state, State::kNoContact);
+  for (int i = 0; i < 5; ++i)
+    d.process(large.frame(false, 0, {}, 0, i), 1.0 + i * 0.04);
+  EXPECT_TRUE(d.last().referenced);
+  EXPECT_GT(d.last().markers_tracked, 100);
+}
+
+TEST(Detector, ResetForgetsTheUnstableLatch)
+{
+  Gel gel;
+  RotationDetector d;
+  grasp(d, gel, 14,
+        [](int k, double& a, cv::Point2d& s, double& sp)
+        {
+          a = 0.5 * kDeg * k;
+          s = {};
+          sp = 0;
+        });
+  EXPECT_TRUE(d.last().unstable);
+  d.reset();
+  const Result r = d.process(gel.frame(false), 5.0);
+  EXPECT_FALSE(r.unstable);
+  EXPECT_EQ(r.state, State::kNoContact);
+}
+
+TEST(Config, BadValuesAreNamed)
+{
+  DetectorConfig c;
+  c.soft_stable_frames = 40;
+  EXPECT_NE(c.validate().find("stable"), std::string::npos);
+  EXPECT_THROW(RotationDetector{ c }, std::invalid_argument);
+  c = DetectorConfig();
+  c.onset_angle = 10 * kDeg;
+  EXPECT_NE(c.validate().find("onset_angle"), std::string::npos);
+  EXPECT_EQ(DetectorConfig().validate(), "");
+}
