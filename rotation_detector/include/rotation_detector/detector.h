@@ -72,6 +72,8 @@ struct DetectorConfig
   double min_elongation = 1.8;                      ///< contour method: sqrt(l1 / l2) of the contact region, at least
   double contour_onset_angle = 1.0 * M_PI / 180.0;  ///< contour method: |angle| that starts ROTATING
   double slip_margin = 2.0 * M_PI / 180.0;          ///< contour turning this much beyond the markers: rotational slip
+  double slip_check_angle = 2.0 * M_PI / 180.0;     ///< markers' |angle| from which the imprint is checked for slip
+  double min_imprint_quality = 0.3;                 ///< coherence of the imprint's edge direction needed to use it
   double outlier = 0.12;                            ///< share of the spacing beyond which a marker is down-weighted
   MarkerDetectorConfig markers;
 
@@ -165,6 +167,16 @@ private:
   std::vector<int> contact_ids_;
   std::vector<double> contact_weights_;
   Orientation stable_orientation_;
+  // The imprint seen in the contact map, at ~160 px wide: at stable contact and now.
+  double map_scale_ = 1.0;
+  cv::Mat map_small_;
+  double imprint_angle_ = 0.0;
+  bool imprint_tracking_ = false;
+  double imprint_quality_ = 0.0;
+  bool use_markers_ = true;  // decided at stable contact: enough markers inside, or the contour method
+  bool imprintOrientation(double* angle, double* coherence) const;
+  bool trackImprint();
+  double stable_imprint_angle_ = 0.0;
   cv::Point2d stable_centroid_;
 
   Result last_;

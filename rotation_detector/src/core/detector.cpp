@@ -1,6 +1,8 @@
 #include "rotation_detector/detector.h"
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -331,6 +333,9 @@ void RotationDetector::updateContact(const cv::Mat& bgr, const cv::Mat& dot_mask
   norm_.convertTo(norm_f, CV_32F, 1.0 / 255.0);
   smooth_f /= cv::max(norm_f, 0.05f);
 
+  map_scale_ = std::min(1.0, 160.0 / size_.width);
+  cv::resize(smooth_f, map_small_, cv::Size(), map_scale_, map_scale_, cv::INTER_AREA);
+
   double threshold = config_.contact_threshold;
   if (threshold <= 0)
   {
@@ -401,7 +406,60 @@ void RotationDetector::enterStable(double stamp)
     }
   }
   stable_orientation_ = outlineOrientation(contact_mask_);
+  stable_centroid_ = stable_orientation_.centroid;
+  use_markers_ = static_cast<int>(contact_ids_.size()) >= config_.min_contact_markers;
+  double coherence = 0.0;
+  imprint_tracking_ =
+      imprintOrientation(&stable_imprint_angle_, &coherence) && coherence >= config_.min_imprint_quality;
+  imprint_angle_ = 0.0;
   onset_run_ = 0;
+}
+
+bool RotationDetector::imprintOrientation(double* angle, double* coherence) const
+{
+  // The dominant direction of the contact map's edges and texture (structure tensor), over the contact's box:
+  // it turns with the object, whatever part of the imprint lies inside the image.
+  cv::Rect box(0, 0, map_small_.cols, map_small_.rows);
+  if (!contact_mask_.empty() && cv::countNonZero(contact_mask_) > 0)
+  {
+    const cv::Rect full = cv::boundingRect(contact_mask_);
+    const int margin = 3;
+    box = cv::Rect(static_cast<int>(full.x * map_scale_) - margin, static_cast<int>(full.y * map_scale_) - margin,
+                   static_cast<int>(full.width * map_scale_) + 2 * margin,
+                   static_cast<int>(full.height * map_scale_) + 2 * margin) &
+          cv::Rect(0, 0, map_small_.cols, map_small_.rows);
+  }
+  if (box.width < 5 || box.height < 5)
+  {
+    return false;
+  }
+  cv::Mat gx, gy;
+  cv::Sobel(map_small_(box), gx, CV_32F, 1, 0, 3);
+  cv::Sobel(map_small_(box), gy, CV_32F, 0, 1, 3);
+  const double sxx = gx.dot(gx), syy = gy.dot(gy), sxy = gx.dot(gy);
+  const double total = sxx + syy;
+  if (total < 1e-6)
+  {
+    return false;
+  }
+  *coherence = std::sqrt((sxx - syy) * (sxx - syy) + 4 * sxy * sxy) / total;
+  // Gradients are across the edges: the edges run perpendicular to the tensor's main direction.
+  *angle = wrapHalfTurn(0.5 * std::atan2(2 * sxy, sxx - syy) + M_PI / 2);
+  return true;
+}
+
+bool RotationDetector::trackImprint()
+{
+  double now = 0.0, coherence = 0.0;
+  if (!imprint_tracking_ || !imprintOrientation(&now, &coherence) || coherence < config_.min_imprint_quality)
+  {
+    imprint_quality_ = 0.0;
+    return false;
+  }
+  imprint_quality_ = coherence;
+  // Unwrapped relative to the last estimate (axes have a period of pi).
+  imprint_angle_ += wrapHalfTurn(wrapHalfTurn(now - stable_imprint_angle_) - imprint_angle_);
+  return true;
 }
 
 void RotationDetector::measure(Result& r, double stamp)
@@ -428,7 +486,7 @@ void RotationDetector::measure(Result& r, double stamp)
 
   double angle = 0.0;
   bool rotation_seen = false;
-  if (r.contact_markers >= config_.min_contact_markers)
+  if (use_markers_ && r.contact_markers >= 2)
   {
     r.method = Method::kMarkers;
     if (config_.estimator == Estimator::kRigid)
@@ -471,20 +529,30 @@ void RotationDetector::measure(Result& r, double stamp)
   }
   else
   {
-    // Too few markers inside: follow the contact region's principal axis instead.
-    const Orientation now = outlineOrientation(contact_mask_);
-    if (now.valid && stable_orientation_.valid && now.elongation >= config_.min_elongation &&
-        stable_orientation_.elongation >= config_.min_elongation)
+    // Too few markers inside: follow the imprint of the contact region instead.
+    if (trackImprint())
     {
       r.method = Method::kContour;
-      angle = wrapHalfTurn(now.angle - stable_orientation_.angle);
-      r.center_of_rotation = now.centroid;
+      angle = imprint_angle_;
+      r.center_of_rotation = stable_centroid_;
       r.direction_confidence = 1.0;
       rotation_seen = std::abs(angle) >= config_.contour_onset_angle;
     }
     else
     {
       r.method = Method::kNone;
+    }
+  }
+
+  // Rotational slip: the object (its imprint) turns on while the gel's markers stay behind. The imprint is
+  // followed from stable contact on; once it has clearly turned further than the markers, it is reported.
+  if (r.method == Method::kMarkers)
+  {
+    if (trackImprint() && std::abs(angle) >= config_.slip_check_angle && (imprint_angle_ > 0) == (angle > 0) &&
+        std::abs(imprint_angle_) - std::abs(angle) > config_.slip_margin)
+    {
+      angle = imprint_angle_;
+      r.method = Method::kContour;
     }
   }
 
