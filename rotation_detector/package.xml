@@ -10,8 +10,23 @@
   <build_depend>message_generation</build_depend>
   <build_depend>cv_bridge</build_depend>
   <exec_depend>cv_bridge</exec_depend>
+  <depend>dynamic_reconfigure</depend>
   <depend>geometry_msgs</depend>
   <depend>libopencv-dev</depend>
+  <build_depend>diagnostic_msgs</build_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <build_depend>diagnostic_updater</build_depend>
+  <exec_depend>diagnostic_updater</exec_depend>
+  <build_depend>image_transport</build_depend>
+  <exec_depend>image_transport</exec_depend>
+  <build_depend>nodelet</build_depend>
+  <exec_depend>nodelet</exec_depend>
+  <build_depend>pluginlib</build_depend>
+  <exec_depend>pluginlib</exec_depend>
+  <build_depend>roscpp</build_depend>
+  <exec_depend>roscpp</exec_depend>
+  <build_depend>std_srvs</build_depend>
+  <exec_depend>std_srvs</exec_depend>
   <build_depend>rosbag</build_depend>
   <exec_depend>rosbag</exec_depend>
   <build_depend>sensor_msgs</build_depend>
@@ -22,4 +37,11 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>rospy</exec_depend>
   <test_depend>gtest</test_depend>
+  <test_depend>roslaunch</test_depend>
+  <test_depend>rostest</test_depend>
+  <test_depend>tactile_sim</test_depend>
+  <exec_depend>gelsight_driver</exec_depend>
+  <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+  </export>
 </package>

@@ -1,7 +1,8 @@
 // Runs the rotation detector core over the GelSight frames of a bag and prints one CSV line per frame:
 //   frame,stamp,state,unstable,angle,confidence,cor_x,cor_y,tx,ty,method,markers_tracked,contact_markers,
 //   contact_area,onset,ms
-// Usage: rotation_detector_replay BAG [--method rigid|paper] [--topic /gelsight/image_raw]
+// Usage: rotation_detector_replay BAG|VIDEO [--method rigid|paper] [--topic /gelsight/image_raw] [--fps 25]
+// A video file (.avi, .mp4, .mkv) is read frame by frame and stamped at --fps.
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -12,7 +13,30 @@
 #include <rosbag/view.h>
 #include <sensor_msgs/Image.h>
 
+#include <opencv2/videoio.hpp>
+
 #include "rotation_detector/detector.h"
+
+namespace
+{
+void printHeader()
+{
+  std::printf(
+      "frame,stamp,state,unstable,angle,confidence,cor_x,cor_y,tx,ty,method,markers_tracked,"
+      "contact_markers,contact_area,onset,ms,error\n");
+}
+
+void printRow(rotation_detector::RotationDetector& detector, const cv::Mat& image, int frame, double stamp)
+{
+  const auto t0 = std::chrono::steady_clock::now();
+  const rotation_detector::Result r = detector.process(image, stamp);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("%d,%.6f,%d,%d,%.6f,%.3f,%.2f,%.2f,%.2f,%.2f,%d,%d,%d,%.0f,%.6f,%.3f,%d\n", frame, stamp,
+              static_cast<int>(r.state), r.unstable ? 1 : 0, r.angle, r.direction_confidence, r.center_of_rotation.x,
+              r.center_of_rotation.y, r.translation.x, r.translation.y, static_cast<int>(r.method), r.markers_tracked,
+              r.contact_markers, r.contact_area, r.onset_stamp, ms, static_cast<int>(r.error));
+}
+}  // namespace
 
 int main(int argc, char** argv)
 {
@@ -22,6 +46,7 @@ int main(int argc, char** argv)
     return 2;
   }
   std::string topic = "/gelsight/image_raw";
+  double fps = 25.0;
   rotation_detector::DetectorConfig config;
   for (int i = 2; i + 1 < argc; i += 2)
   {
@@ -39,6 +64,31 @@ int main(int argc, char** argv)
     {
       topic = argv[i + 1];
     }
+    else if (!std::strcmp(argv[i], "--fps"))
+    {
+      fps = std::atof(argv[i + 1]);
+    }
+  }
+  const std::string path = argv[1];
+  const auto ends = [&](const char* ext) {
+    return path.size() > std::strlen(ext) && path.compare(path.size() - std::strlen(ext), std::string::npos, ext) == 0;
+  };
+  if (ends(".avi") || ends(".mp4") || ends(".mkv"))
+  {
+    cv::VideoCapture video(path);
+    if (!video.isOpened())
+    {
+      std::fprintf(stderr, "cannot open video %s\n", path.c_str());
+      return 1;
+    }
+    rotation_detector::RotationDetector detector(config);
+    printHeader();
+    cv::Mat frame;
+    for (int i = 0; video.read(frame); ++i)
+    {
+      printRow(detector, frame, i, i / fps);
+    }
+    return 0;
   }
   rosbag::Bag bag;
   try
@@ -73,14 +123,7 @@ int main(int argc, char** argv)
       ++frame;
       continue;
     }
-    const auto t0 = std::chrono::steady_clock::now();
-    const rotation_detector::Result r = detector.process(cv->image, msg->header.stamp.toSec());
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("%d,%.6f,%d,%d,%.6f,%.3f,%.2f,%.2f,%.2f,%.2f,%d,%d,%d,%.0f,%.6f,%.3f,%d\n", frame,
-                msg->header.stamp.toSec(), static_cast<int>(r.state), r.unstable ? 1 : 0, r.angle,
-                r.direction_confidence, r.center_of_rotation.x, r.center_of_rotation.y, r.translation.x,
-                r.translation.y, static_cast<int>(r.method), r.markers_tracked, r.contact_markers, r.contact_area,
-                r.onset_stamp, ms, static_cast<int>(r.error));
+    printRow(detector, cv->image, frame, msg->header.stamp.toSec());
     ++frame;
   }
   return 0;

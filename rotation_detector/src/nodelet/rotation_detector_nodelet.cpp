@@ -1,0 +1,327 @@
+/**
+ * Rotation detector nodelet: GelSight images in (`image`), one rotation_detector/RotationState out per frame
+ * (`rotation_state`), a lazily drawn `~debug_image`, `/diagnostics`, the `~reset` service and
+ * dynamic_reconfigure of the thresholds. The algorithm is rotation_detector_core; this file converts and logs.
+ *
+ * Threading: the image callback, the reset service, reconfigure and the diagnostics timer may run on different
+ * threads of the nodelet manager; the detector is behind mutex_.
+ */
+#include <chrono>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include <cv_bridge/cv_bridge.h>
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <diagnostic_updater/publisher.h>
+#include <dynamic_reconfigure/server.h>
+#include <image_transport/image_transport.h>
+#include <nodelet/nodelet.h>
+#include <opencv2/imgproc.hpp>
+#include <ros/ros.h>
+#include <sensor_msgs/image_encodings.h>
+#include <std_srvs/Trigger.h>
+
+#include "rotation_detector/ThresholdsConfig.h"
+#include "rotation_detector/RotationState.h"
+#include "rotation_detector/detector.h"
+
+namespace rotation_detector
+{
+namespace enc = sensor_msgs::image_encodings;
+
+class RotationDetectorNodelet : public nodelet::Nodelet
+{
+private:
+  using ReconfigureServer = dynamic_reconfigure::Server<ThresholdsConfig>;
+
+  void onInit() override
+  {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    ThresholdsConfig defaults;
+    readParameters(pnh, defaults);
+    DetectorConfig config;
+    std::string error;
+    if (!toCore(defaults, config, error))
+    {
+      NODELET_FATAL("Bad parameter: %s. The detector does not start; fix the parameter and reload.", error.c_str());
+      return;
+    }
+    detector_ = std::make_unique<RotationDetector>(config);
+
+    // With the private node handle and an external mutex (a default server would land in the manager's
+    // namespace, image_pipeline #357).
+    reconfigure_ = std::make_unique<ReconfigureServer>(reconfigure_mutex_, pnh);
+    reconfigure_->updateConfig(defaults);
+    reconfigure_->setCallback([this](ThresholdsConfig& c, uint32_t) { reconfigure(c); });
+
+    updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+    updater_->setHardwareID(nh.resolveName("image"));
+    updater_->add("Rotation detector", this, &RotationDetectorNodelet::diagnose);
+    pnh.param("expected_rate", expected_rate_, 25.0);
+    min_rate_ = expected_rate_ * 0.8;
+    max_rate_ = expected_rate_ * 1.2;
+    input_diagnostic_ = std::make_unique<diagnostic_updater::TopicDiagnostic>(
+        nh.resolveName("image"), *updater_, diagnostic_updater::FrequencyStatusParam(&min_rate_, &max_rate_, 0.0, 10),
+        diagnostic_updater::TimeStampStatusParam(-1.0, 1.0));
+    diagnostics_timer_ =
+        nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_->update(); });
+    watchdog_ = nh.createWallTimer(ros::WallDuration(2.0), [this](const ros::WallTimerEvent&) { watchdog(); });
+
+    reset_service_ = pnh.advertiseService("reset", &RotationDetectorNodelet::onReset, this);
+    state_publisher_ = nh.advertise<rotation_detector::RotationState>("rotation_state", 10);
+    image_transport::ImageTransport private_it(pnh);
+    debug_publisher_ = private_it.advertise("debug_image", 1);
+    // The detector keeps temporal state (reference, tracks): it always subscribes, never lazily.
+    image_transport::ImageTransport it(nh);
+    int queue = 30;
+    pnh.param("queue_size", queue, queue);
+    subscriber_ = it.subscribe("image", queue, &RotationDetectorNodelet::onImage, this);
+    NODELET_INFO("Rotation detector (%s) listening on %s", defaults.method.c_str(), subscriber_.getTopic().c_str());
+  }
+
+  static void readParameters(ros::NodeHandle& pnh, ThresholdsConfig& c)
+  {
+    c = ThresholdsConfig::__getDefault__();
+    double threshold_rad = c.rotation_threshold_deg * M_PI / 180.0;
+    pnh.param("rotation_threshold", threshold_rad, threshold_rad);
+    c.rotation_threshold_deg = threshold_rad * 180.0 / M_PI;
+    pnh.param("method", c.method, c.method);
+    pnh.param("onset_angle_deg", c.onset_angle_deg, c.onset_angle_deg);
+    pnh.param("onset_translation", c.onset_translation, c.onset_translation);
+    pnh.param("onset_frames", c.onset_frames, c.onset_frames);
+    pnh.param("contact_threshold", c.contact_threshold, c.contact_threshold);
+    pnh.param("contact_min_area", c.contact_min_area, c.contact_min_area);
+    pnh.param("soft_stable_frames", c.soft_stable_frames, c.soft_stable_frames);
+    pnh.param("hard_stable_frames", c.hard_stable_frames, c.hard_stable_frames);
+    pnh.param("stable_motion", c.stable_motion, c.stable_motion);
+    pnh.param("min_contact_markers", c.min_contact_markers, c.min_contact_markers);
+  }
+
+  /// The reconfigure values as the core's configuration; false with a message naming the bad one.
+  bool toCore(const ThresholdsConfig& c, DetectorConfig& out, std::string& error) const
+  {
+    out = detector_ ? detector_->config() : DetectorConfig();
+    if (c.method != "rigid" && c.method != "paper")
+    {
+      error = "~method is '" + c.method + "'; it must be rigid or paper";
+      return false;
+    }
+    out.estimator = c.method == "paper" ? Estimator::kPaper : Estimator::kRigid;
+    out.rotation_threshold = c.rotation_threshold_deg * M_PI / 180.0;
+    out.onset_angle = c.onset_angle_deg * M_PI / 180.0;
+    out.onset_translation = c.onset_translation;
+    out.onset_frames = c.onset_frames;
+    out.contact_threshold = c.contact_threshold;
+    out.contact_min_area = c.contact_min_area;
+    out.soft_stable_frames = c.soft_stable_frames;
+    out.hard_stable_frames = c.hard_stable_frames;
+    out.stable_motion = c.stable_motion;
+    out.min_contact_markers = c.min_contact_markers;
+    error = out.validate();
+    return error.empty();
+  }
+
+  void reconfigure(ThresholdsConfig& c)
+  {
+    DetectorConfig config;
+    std::string error;
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!toCore(c, config, error))
+    {
+      NODELET_ERROR("Reconfigure refused: %s; keeping the previous values", error.c_str());
+      return;
+    }
+    detector_->setConfig(config);
+  }
+
+  bool onReset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    detector_->reset();
+    res.success = true;
+    res.message = "contact forgotten; a new reference is taken from the next frames (keep the gel free)";
+    return true;
+  }
+
+  void onImage(const sensor_msgs::ImageConstPtr& msg)
+  {
+    input_diagnostic_->tick(msg->header.stamp);
+    last_image_ = ros::WallTime::now();
+    cv_bridge::CvImageConstPtr image;
+    try
+    {
+      if (msg->encoding == enc::BGR8 || msg->encoding == enc::MONO8)
+      {
+        image = cv_bridge::toCvShare(msg);  // zero copy
+      }
+      else if (msg->encoding == enc::RGB8)
+      {
+        image = cv_bridge::toCvShare(msg, enc::BGR8);
+      }
+      else
+      {
+        ++dropped_;
+        NODELET_ERROR_THROTTLE(5.0, "Dropped a %s image on %s: the detector takes bgr8, rgb8 or mono8",
+                               msg->encoding.c_str(), subscriber_.getTopic().c_str());
+        return;
+      }
+    }
+    catch (const cv_bridge::Exception& e)
+    {
+      ++dropped_;
+      NODELET_ERROR_THROTTLE(5.0, "Dropped an image on %s: %s (size %ux%u, step %u, %zu bytes)",
+                             subscriber_.getTopic().c_str(), e.what(), msg->width, msg->height, msg->step,
+                             msg->data.size());
+      return;
+    }
+
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto t0 = std::chrono::steady_clock::now();
+    const Result r = detector_->process(image->image, msg->header.stamp.toSec());
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    ms_mean_ = ms_mean_ <= 0 ? ms : 0.95 * ms_mean_ + 0.05 * ms;
+    if (r.error != InputError::kNone)
+    {
+      ++dropped_;
+      NODELET_WARN_THROTTLE(5.0, "Dropped a frame on %s: %s", subscriber_.getTopic().c_str(), toString(r.error));
+      return;
+    }
+    if (r.rereferenced)
+    {
+      NODELET_WARN("The image size changed to %dx%d: contact forgotten, taking a new reference", image->image.cols,
+                   image->image.rows);
+    }
+    last_ = r;
+    state_publisher_.publish(toMessage(r, msg->header));
+    if (debug_publisher_.getNumSubscribers() > 0)
+    {
+      publishDebug(image->image, r, msg->header);
+    }
+  }
+
+  static ros::Time toTime(double seconds) { return seconds > 0 ? ros::Time(seconds) : ros::Time(); }
+
+  static rotation_detector::RotationStatePtr toMessage(const Result& r, const std_msgs::Header& header)
+  {
+    auto m = boost::make_shared<rotation_detector::RotationState>();
+    m->header = header;
+    m->state = static_cast<uint8_t>(r.state);
+    m->unstable = r.unstable;
+    m->angle = r.angle;
+    m->direction_confidence = r.direction_confidence;
+    m->center_of_rotation.x = r.center_of_rotation.x;
+    m->center_of_rotation.y = r.center_of_rotation.y;
+    m->translation.x = r.translation.x;
+    m->translation.y = r.translation.y;
+    m->method = static_cast<uint8_t>(r.method);
+    m->markers_tracked = r.markers_tracked;
+    m->contact_markers = r.contact_markers;
+    m->contact_area = r.contact_area;
+    m->contact_stamp = toTime(r.contact_stamp);
+    m->stable_stamp = toTime(r.stable_stamp);
+    m->onset_stamp = toTime(r.onset_stamp);
+    return m;
+  }
+
+  /// Markers (green found, red lost), flow since stable contact (yellow), contact outline (cyan), centre of
+  /// rotation (magenta) and the state.
+  void publishDebug(const cv::Mat& image, const Result& r, const std_msgs::Header& header)
+  {
+    cv_bridge::CvImage out(header, enc::BGR8);
+    if (image.channels() == 1)
+      cv::cvtColor(image, out.image, cv::COLOR_GRAY2BGR);
+    else
+      out.image = image.clone();
+    std::vector<std::vector<cv::Point>> contours;
+    if (!detector_->contactMask().empty())
+    {
+      cv::findContours(detector_->contactMask().clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+      cv::drawContours(out.image, contours, -1, cv::Scalar(255, 255, 0), 1, cv::LINE_AA);
+    }
+    const auto& tracks = detector_->tracks();
+    for (const auto& t : tracks)
+    {
+      cv::circle(out.image, t.position, 3, t.found ? cv::Scalar(0, 220, 0) : cv::Scalar(0, 0, 255), 1, cv::LINE_AA);
+    }
+    const auto& stable = detector_->stablePositions();
+    for (int id : detector_->contactIds())
+    {
+      if (id < static_cast<int>(stable.size()) && tracks[id].found)
+      {
+        const cv::Point2d tip = stable[id] + 3.0 * (tracks[id].position - stable[id]);
+        cv::arrowedLine(out.image, stable[id], tip, cv::Scalar(0, 255, 255), 1, cv::LINE_AA, 0, 0.3);
+      }
+    }
+    if (r.state == State::kRotating)
+    {
+      cv::drawMarker(out.image, r.center_of_rotation, cv::Scalar(255, 0, 255), cv::MARKER_CROSS, 12, 2);
+    }
+    char text[128];
+    std::snprintf(text, sizeof(text), "%s %+.1f deg%s", toString(r.state), r.angle * 180.0 / M_PI,
+                  r.unstable ? " UNSTABLE" : "");
+    cv::putText(out.image, text, cv::Point(5, 15), cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                r.unstable ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+    debug_publisher_.publish(out.toImageMsg());
+  }
+
+  void watchdog()
+  {
+    if (!last_image_.isZero() && (ros::WallTime::now() - last_image_).toSec() > 2.0)
+    {
+      NODELET_WARN_THROTTLE(10.0, "No image received on %s for %.0f s; is the GelSight driver publishing?",
+                            subscriber_.getTopic().c_str(), (ros::WallTime::now() - last_image_).toSec());
+    }
+  }
+
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const int total = static_cast<int>(detector_->tracks().size());
+    if (!last_.referenced)
+    {
+      stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "taking the reference (keep the gel free)");
+    }
+    else if (total > 0 && last_.markers_tracked < total / 2)
+    {
+      stat.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "only %d of %d markers tracked", last_.markers_tracked,
+                    total);
+    }
+    else
+    {
+      stat.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "%s", toString(last_.state));
+    }
+    stat.add("state", toString(last_.state));
+    stat.add("unstable", last_.unstable);
+    stat.add("angle (deg)", last_.angle * 180.0 / M_PI);
+    stat.add("markers tracked", last_.markers_tracked);
+    stat.add("markers in the reference", total);
+    stat.add("contact markers", last_.contact_markers);
+    stat.add("processing time (ms per frame)", ms_mean_);
+    stat.add("frames dropped", dropped_);
+  }
+
+  std::unique_ptr<RotationDetector> detector_;
+  std::mutex mutex_;
+  Result last_;
+  double ms_mean_ = 0.0;
+  uint64_t dropped_ = 0;
+  ros::WallTime last_image_;
+
+  boost::recursive_mutex reconfigure_mutex_;
+  std::unique_ptr<ReconfigureServer> reconfigure_;
+  std::unique_ptr<diagnostic_updater::Updater> updater_;
+  std::unique_ptr<diagnostic_updater::TopicDiagnostic> input_diagnostic_;
+  double expected_rate_ = 25.0, min_rate_ = 20.0, max_rate_ = 30.0;
+  ros::WallTimer diagnostics_timer_, watchdog_;
+  ros::ServiceServer reset_service_;
+  ros::Publisher state_publisher_;
+  image_transport::Publisher debug_publisher_;
+  image_transport::Subscriber subscriber_;
+};
+
+}  // namespace rotation_detector
+
+#include <pluginlib/class_list_macros.hpp>
+PLUGINLIB_EXPORT_CLASS(rotation_detector::RotationDetectorNodelet, nodelet::Nodelet)
