@@ -42,13 +42,32 @@ install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelet ${PROJECT_NAME}_rep
         LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
         RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
-catkin_install_python(PROGRAMS scripts/evaluate DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+catkin_install_python(PROGRAMS scripts/benchmark scripts/evaluate DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   find_package(roslaunch REQUIRED)
+  find_package(rostest REQUIRED)
   roslaunch_add_file_check(launch)
+  if(NOT TACTILE_SHARED_DATA)
+    get_filename_component(TACTILE_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" ABSOLUTE)
+  endif()
+  # A real GelSight Mini recording through driver + detector (skipped where ../shared/data is absent).
+  add_rostest(test/real_video.test ARGS data_dir:=${TACTILE_SHARED_DATA} DEPENDENCIES ${PROJECT_NAME}_nodelet)
+
   catkin_add_gtest(${PROJECT_NAME}_core_test test/gtest_main.cpp test/motion_test.cpp test/detector_test.cpp)
   target_link_libraries(${PROJECT_NAME}_core_test ${PROJECT_NAME}_core ${OpenCV_LIBRARIES})
+  # Two labelled grasps from the simulated lab (seed 7: both turn, a strip and a flat face), made at build time.
+  set(_set ${CMAKE_CURRENT_BINARY_DIR}/test_data/sim_set)
+  add_custom_command(OUTPUT ${_set}/labels.json
+                     COMMAND ${CATKIN_ENV} rosrun tactile_sim make_dataset --out ${_set} --n 2 --seed 7 --sensor mini
+                             --workers 1
+                     COMMENT "Simulating two labelled GelSight grasps for the detector's rostests")
+  add_custom_target(${PROJECT_NAME}_test_set DEPENDS ${_set}/labels.json)
+  add_dependencies(tests ${PROJECT_NAME}_test_set)
+  add_rostest(test/detector_bag_hz.test ARGS bag:=${_set}/grasp_0001.bag
+              DEPENDENCIES ${PROJECT_NAME}_test_set ${PROJECT_NAME}_nodelet)
+  add_rostest(test/detector_bag.test ARGS dataset:=${_set} grasp:=1
+              DEPENDENCIES ${PROJECT_NAME}_test_set ${PROJECT_NAME}_nodelet)
 endif()

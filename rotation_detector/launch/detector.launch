@@ -6,6 +6,7 @@
   <arg name="crop" default="0.15" doc="driver border crop (0 for recordings already cropped)"/>
   <arg name="fps" default="0" doc="driver rate; 0 = the file's own, or 25"/>
   <arg name="loop" default="false" doc="driver: replay files in a loop"/>
+  <arg name="wait_for_subscriber" default="false" doc="driver: hold a replay until image_raw has a subscriber"/>
   <arg name="image" default="image_raw" doc="image topic, relative to the namespace"/>
   <arg name="method" default="rigid" doc="rigid | paper"/>
   <arg name="rotation_threshold" default="0.0873" doc="rad (5 deg)"/>
@@ -21,6 +22,7 @@
       <param name="crop" type="double" value="$(arg crop)"/>
       <param name="fps" type="double" value="$(arg fps)"/>
       <param name="loop" value="$(arg loop)"/>
+      <param name="wait_for_subscriber" value="$(arg wait_for_subscriber)"/>
     </node>
     <node pkg="nodelet" type="nodelet" name="rotation_detector"
           args="load rotation_detector/RotationDetectorNodelet $(arg manager)" output="screen">
