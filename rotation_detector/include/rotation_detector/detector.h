@@ -74,7 +74,8 @@ struct DetectorConfig
   double slip_margin = 2.0 * M_PI / 180.0;          ///< contour turning this much beyond the markers: rotational slip
   double slip_check_angle = 2.0 * M_PI / 180.0;     ///< markers' |angle| from which the imprint is checked for slip
   double min_imprint_quality = 0.3;                 ///< coherence of the imprint's edge direction needed to use it
-  double outlier = 0.12;                            ///< share of the spacing beyond which a marker is down-weighted
+  double stick_depth = 1.0;  ///< spacings inside the contact's rim from which a marker counts fully (rim lags)
+  double outlier = 0.12;     ///< share of the spacing beyond which a marker is down-weighted
   MarkerDetectorConfig markers;
 
   /// Empty when usable, else a sentence naming the bad field and its range.
@@ -169,7 +170,7 @@ private:
   Orientation stable_orientation_;
   // The imprint seen in the contact map, at ~160 px wide: at stable contact and now.
   double map_scale_ = 1.0;
-  cv::Mat map_small_;
+  cv::Mat map_small_, map_valid_;
   double imprint_angle_ = 0.0;
   bool imprint_tracking_ = false;
   double imprint_quality_ = 0.0;

@@ -335,6 +335,11 @@ void RotationDetector::updateContact(const cv::Mat& bgr, const cv::Mat& dot_mask
 
   map_scale_ = std::min(1.0, 160.0 / size_.width);
   cv::resize(smooth_f, map_small_, cv::Size(), map_scale_, map_scale_, cv::INTER_AREA);
+  // Where the map is free of the dots' masks (their edges would add a grid of false gradients).
+  cv::Mat far_from_dots;
+  cv::erode(valid_, far_from_dots, cv::Mat(), cv::Point(-1, -1), 2);
+  cv::resize(far_from_dots, map_valid_, map_small_.size(), 0, 0, cv::INTER_AREA);
+  cv::compare(map_valid_, 250, map_valid_, cv::CMP_GE);
 
   double threshold = config_.contact_threshold;
   if (threshold <= 0)
@@ -394,7 +399,7 @@ void RotationDetector::enterStable(double stamp)
   cv::dilate(contact_mask_, dilated, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(7, 7)));
   // Depth inside the contact: the stick region is its interior, the rim lags behind.
   cv::distanceTransform(dilated, inside, cv::DIST_L2, 3);
-  const double depth_scale = std::max(1.0, 0.6 * markers_.spacing());
+  const double depth_scale = std::max(1.0, config_.stick_depth * markers_.spacing());
   for (size_t i = 0; i < tracks.size(); ++i)
   {
     stable_positions_[i] = tracks[i].position;
@@ -402,7 +407,8 @@ void RotationDetector::enterStable(double stamp)
     if (tracks[i].found && ip.inside(cv::Rect(0, 0, size_.width, size_.height)) && dilated.at<uint8_t>(ip))
     {
       contact_ids_.push_back(static_cast<int>(i));
-      contact_weights_.push_back(std::min(1.0, std::max(0.15, inside.at<float>(ip) / depth_scale)));
+      const double w = std::min(1.0, std::max(0.2, inside.at<float>(ip) / depth_scale));
+      contact_weights_.push_back(w * w);
     }
   }
   stable_orientation_ = outlineOrientation(contact_mask_);
@@ -436,6 +442,10 @@ bool RotationDetector::imprintOrientation(double* angle, double* coherence) cons
   cv::Mat gx, gy;
   cv::Sobel(map_small_(box), gx, CV_32F, 1, 0, 3);
   cv::Sobel(map_small_(box), gy, CV_32F, 0, 1, 3);
+  cv::Mat keep;
+  cv::erode(map_valid_(box), keep, cv::Mat());
+  gx.setTo(0, keep == 0);
+  gy.setTo(0, keep == 0);
   const double sxx = gx.dot(gx), syy = gy.dot(gy), sxy = gx.dot(gy);
   const double total = sxx + syy;
   if (total < 1e-6)
