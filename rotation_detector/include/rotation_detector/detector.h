@@ -70,7 +70,7 @@ struct DetectorConfig
 
   int min_contact_markers = 5;                      ///< fewer: the contour method carries the measurement
   double min_elongation = 1.8;                      ///< contour method: sqrt(l1 / l2) of the contact region, at least
-  double contour_onset_angle = 1.5 * M_PI / 180.0;  ///< contour method: |angle| that starts ROTATING
+  double contour_onset_angle = 1.8 * M_PI / 180.0;  ///< contour method: |angle| that starts ROTATING
   double slip_margin = 2.0 * M_PI / 180.0;          ///< contour turning this much beyond the markers: rotational slip
   double slip_check_angle = 2.0 * M_PI / 180.0;     ///< markers' |angle| from which the imprint is checked for slip
   double min_imprint_quality = 0.3;                 ///< coherence of the imprint's edge direction needed to use it

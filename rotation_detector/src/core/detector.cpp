@@ -413,7 +413,15 @@ void RotationDetector::enterStable(double stamp)
   }
   stable_orientation_ = outlineOrientation(contact_mask_);
   stable_centroid_ = stable_orientation_.centroid;
-  use_markers_ = static_cast<int>(contact_ids_.size()) >= config_.min_contact_markers;
+  // Markers count as inside when they sit a quarter spacing or more inside the contact: a thin edge (a pen,
+  // a wrench) has markers along its rim only, which barely follow it.
+  int deep = 0;
+  for (size_t k = 0; k < contact_ids_.size(); ++k)
+  {
+    const cv::Point2d& p = tracks[contact_ids_[k]].position;
+    deep += inside.at<float>(cvRound(p.y), cvRound(p.x)) >= 0.25 * markers_.spacing() ? 1 : 0;
+  }
+  use_markers_ = deep >= config_.min_contact_markers;
   double coherence = 0.0;
   imprint_tracking_ =
       imprintOrientation(&stable_imprint_angle_, &coherence) && coherence >= config_.min_imprint_quality;
@@ -570,7 +578,8 @@ void RotationDetector::measure(Result& r, double stamp)
   if (r.state == State::kStable)
   {
     onset_run_ = (rotation_seen || shifted) ? onset_run_ + 1 : 0;
-    if (onset_run_ >= config_.onset_frames)
+    // The contour method's threshold is already well above its noise: it needs no debounce.
+    if (onset_run_ >= (r.method == Method::kContour && rotation_seen ? 1 : config_.onset_frames))
     {
       r.onset_stamp = stamp;
       r.state = rotation_seen ? State::kRotating : State::kTranslating;
@@ -582,8 +591,9 @@ void RotationDetector::measure(Result& r, double stamp)
   }
   if (r.state == State::kStable)
   {
-    // Before the onset the reported angle stays 0: below the onset thresholds it is noise.
-    r.angle = 0.0;
+    // Before the onset the markers' measurement is reported as it is (the state says it is no rotation yet);
+    // the contour method's is too noisy below its onset threshold.
+    r.angle = r.method == Method::kMarkers ? angle : 0.0;
   }
   else
   {
