@@ -139,7 +139,7 @@ TEST(VoteAngle, MajorityDirectionAndConfidence)
   EXPECT_LT(voteAngle(from, radial, cv::Point2d(160, 120)).confidence, 0.8);
 }
 
-TEST(Orientation, ContourAngleOfARotatedBarAndACutOne)
+TEST(Orientation, RegionAngleAndCentroidOfARotatedBar)
 {
   for (double deg : { 0.0, 12.0, -25.0, 40.0 })
   {
@@ -149,18 +149,13 @@ TEST(Orientation, ContourAngleOfARotatedBarAndACutOne)
     bar.points(corners);
     std::vector<cv::Point> poly(corners, corners + 4);
     cv::fillConvexPoly(mask, poly, cv::Scalar(255));
-    EXPECT_NEAR(regionOrientation(mask).angle, deg * kDeg, 0.5 * kDeg) << deg;
-    EXPECT_NEAR(outlineOrientation(mask).angle, deg * kDeg, 0.5 * kDeg) << deg;
-    EXPECT_GT(regionOrientation(mask).elongation, 4.0);
+    const Orientation o = regionOrientation(mask);
+    EXPECT_NEAR(o.angle, deg * kDeg, 0.5 * kDeg) << deg;
+    EXPECT_GT(o.elongation, 4.0);
+    EXPECT_NEAR(o.centroid.x, 160.0, 0.5);
+    EXPECT_NEAR(o.centroid.y, 120.0, 0.5);
   }
-  // Half outside the top of the image: the outline keeps the direction, the area moments would not.
-  cv::Mat mask = cv::Mat::zeros(240, 320, CV_8U);
-  const cv::RotatedRect bar(cv::Point2f(160, 2), cv::Size2f(260, 36), 10.0f);
-  cv::Point2f corners[4];
-  bar.points(corners);
-  std::vector<cv::Point> poly(corners, corners + 4);
-  cv::fillConvexPoly(mask, poly, cv::Scalar(255));
-  EXPECT_NEAR(outlineOrientation(mask).angle, 10.0 * kDeg, 1.5 * kDeg);
+  EXPECT_FALSE(regionOrientation(cv::Mat()).valid);
 }
 
 TEST(WrapHalfTurn, AxesHaveAPeriodOfPi)

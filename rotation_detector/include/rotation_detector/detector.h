@@ -69,7 +69,6 @@ struct DetectorConfig
   double paper_onset_fraction = 0.5;                     ///< paper: share of contact markers over a threshold
 
   int min_contact_markers = 5;                      ///< fewer: the contour method carries the measurement
-  double min_elongation = 1.8;                      ///< contour method: sqrt(l1 / l2) of the contact region, at least
   double contour_onset_angle = 1.8 * M_PI / 180.0;  ///< contour method: |angle| that starts ROTATING
   double slip_margin = 2.0 * M_PI / 180.0;          ///< contour turning this much beyond the markers: rotational slip
   double slip_check_angle = 2.0 * M_PI / 180.0;     ///< markers' |angle| from which the imprint is checked for slip
@@ -167,7 +166,6 @@ private:
   std::vector<cv::Point2d> stable_positions_;
   std::vector<int> contact_ids_;
   std::vector<double> contact_weights_;
-  Orientation stable_orientation_;
   // The imprint seen in the contact map, at ~160 px wide: at stable contact and now.
   double map_scale_ = 1.0;
   cv::Mat map_small_, map_valid_;

@@ -83,13 +83,6 @@ struct Orientation
 
 Orientation regionOrientation(const cv::Mat& mask);
 
-/**
- * Orientation of a region from the principal axis of its outline, leaving out the outline where the image
- * border cuts the region: a contact partly outside the image keeps its true direction (the area moments of
- * the cut region lean towards the border).
- */
-Orientation outlineOrientation(const cv::Mat& mask);
-
 /// Wraps an angle difference of axes (period pi) into (-pi/2, pi/2].
 double wrapHalfTurn(double angle);
 

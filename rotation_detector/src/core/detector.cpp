@@ -74,8 +74,6 @@ std::string DetectorConfig::validate() const
     e << "paper_onset_fraction must be in (0, 1]";
   else if (min_contact_markers < 2)
     e << "min_contact_markers must be >= 2";
-  else if (!(min_elongation >= 1))
-    e << "min_elongation must be >= 1";
   else if (!(outlier > 0))
     e << "outlier must be > 0";
   return e.str();
@@ -411,8 +409,7 @@ void RotationDetector::enterStable(double stamp)
       contact_weights_.push_back(w * w);
     }
   }
-  stable_orientation_ = outlineOrientation(contact_mask_);
-  stable_centroid_ = stable_orientation_.centroid;
+  stable_centroid_ = regionOrientation(contact_mask_).centroid;
   // Markers count as inside when they sit a quarter spacing or more inside the contact: a thin edge (a pen,
   // a wrench) has markers along its rim only, which barely follow it.
   int deep = 0;

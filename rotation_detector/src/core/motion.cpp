@@ -235,49 +235,6 @@ Orientation regionOrientation(const cv::Mat& mask)
   return o;
 }
 
-Orientation outlineOrientation(const cv::Mat& mask)
-{
-  Orientation o = regionOrientation(mask);
-  if (!o.valid)
-  {
-    return o;
-  }
-  std::vector<std::vector<cv::Point>> contours;
-  cv::findContours(mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
-  auto on_border = [&](const cv::Point& p)
-  { return p.x <= 1 || p.y <= 1 || p.x >= mask.cols - 2 || p.y >= mask.rows - 2; };
-  bool cut = false;
-  for (const auto& c : contours)
-  {
-    for (const auto& p : c)
-    {
-      cut = cut || on_border(p);
-    }
-  }
-  if (!cut)
-  {
-    return o;
-  }
-  // Cut by the border: the longest straight stretch of outline inside the image gives the direction.
-  double best = 0.0;
-  for (const auto& c : contours)
-  {
-    std::vector<cv::Point> poly;
-    cv::approxPolyDP(c, poly, 2.0, true);
-    for (size_t i = 0; i < poly.size(); ++i)
-    {
-      const cv::Point a = poly[i], b = poly[(i + 1) % poly.size()];
-      const double len = cv::norm(b - a);
-      if (len > best && !(on_border(a) && on_border(b)))
-      {
-        best = len;
-        o.angle = wrapHalfTurn(std::atan2(double(b.y - a.y), double(b.x - a.x)));
-      }
-    }
-  }
-  return o;
-}
-
 double wrapHalfTurn(double angle)
 {
   while (angle > M_PI / 2)
