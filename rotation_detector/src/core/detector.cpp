@@ -405,8 +405,8 @@ void RotationDetector::enterStable(double stamp)
     if (tracks[i].found && ip.inside(cv::Rect(0, 0, size_.width, size_.height)) && dilated.at<uint8_t>(ip))
     {
       contact_ids_.push_back(static_cast<int>(i));
-      const double w = std::min(1.0, std::max(0.2, inside.at<float>(ip) / depth_scale));
-      contact_weights_.push_back(w * w);
+      const double w = std::min(1.0, std::max(0.3, inside.at<float>(ip) / depth_scale));
+      contact_weights_.push_back(w * w * w * w);
     }
   }
   stable_centroid_ = regionOrientation(contact_mask_).centroid;
