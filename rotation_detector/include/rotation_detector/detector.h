@@ -176,6 +176,7 @@ private:
   bool imprintOrientation(double* angle, double* coherence) const;
   bool trackImprint();
   double stable_imprint_angle_ = 0.0;
+  double stable_area_ = 0.0;
   cv::Point2d stable_centroid_;
 
   Result last_;

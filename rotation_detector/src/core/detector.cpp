@@ -409,7 +409,9 @@ void RotationDetector::enterStable(double stamp)
       contact_weights_.push_back(w * w * w * w);
     }
   }
-  stable_centroid_ = regionOrientation(contact_mask_).centroid;
+  const Orientation region = regionOrientation(contact_mask_);
+  stable_centroid_ = region.centroid;
+  stable_area_ = region.area;
   // Markers count as inside when they sit a quarter spacing or more inside the contact: a thin edge (a pen,
   // a wrench) has markers along its rim only, which barely follow it.
   int deep = 0;
@@ -466,6 +468,12 @@ bool RotationDetector::imprintOrientation(double* angle, double* coherence) cons
 bool RotationDetector::trackImprint()
 {
   double now = 0.0, coherence = 0.0;
+  // An imprint that is leaving (the object slides out, the contact shrinks) no longer shows its direction.
+  if (cv::countNonZero(contact_mask_) < 0.5 * stable_area_)
+  {
+    imprint_quality_ = 0.0;
+    return false;
+  }
   if (!imprint_tracking_ || !imprintOrientation(&now, &coherence) || coherence < config_.min_imprint_quality)
   {
     imprint_quality_ = 0.0;
