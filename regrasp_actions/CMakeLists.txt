@@ -3,12 +3,18 @@ project(regrasp_actions)
 
 find_package(catkin REQUIRED COMPONENTS actionlib_msgs geometry_msgs message_generation)
 
+catkin_python_setup()
+
 add_action_files(FILES Regrasp.action)
 generate_messages(DEPENDENCIES actionlib_msgs geometry_msgs)
 
 catkin_package(CATKIN_DEPENDS actionlib_msgs geometry_msgs message_runtime)
 
+catkin_install_python(PROGRAMS scripts/policy_benchmark DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
 if(CATKIN_ENABLE_TESTING)
   # Names, types, order, constants and md5sums of our interfaces and of the external drivers' (INTERFACES.md).
   catkin_add_nosetests(test/test_interfaces.py)
+  # The ROS-free policy, UR5e kinematics and grasp geometry.
+  catkin_add_nosetests(test/unit)
 endif()

@@ -2,10 +2,16 @@
 //   frame,stamp,state,unstable,angle,confidence,cor_x,cor_y,tx,ty,method,markers_tracked,contact_markers,
 //   contact_area,onset,ms
 // Usage: rotation_detector_replay BAG|VIDEO [--method rigid|paper] [--topic /gelsight/image_raw] [--fps 25]
-// A video file (.avi, .mp4, .mkv) is read frame by frame and stamped at --fps.
+//                                 [--set NAME=VALUE]...
+// A video file (.avi, .mp4, .mkv) is read frame by frame and stamped at --fps. --set changes one threshold of
+// DetectorConfig by its field name (angles in degrees where the name ends in _deg), e.g. --set min_contact_markers=3.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <functional>
+#include <map>
 #include <string>
 
 #include <cv_bridge/cv_bridge.h>
@@ -35,6 +41,48 @@ void printRow(rotation_detector::RotationDetector& detector, const cv::Mat& imag
               static_cast<int>(r.state), r.unstable ? 1 : 0, r.angle, r.direction_confidence, r.center_of_rotation.x,
               r.center_of_rotation.y, r.translation.x, r.translation.y, static_cast<int>(r.method), r.markers_tracked,
               r.contact_markers, r.contact_area, r.onset_stamp, ms, static_cast<int>(r.error));
+}
+// The thresholds --set can change, by the name the nodelet's parameters use.
+bool setField(rotation_detector::DetectorConfig& c, const std::string& assignment)
+{
+  const size_t eq = assignment.find('=');
+  if (eq == std::string::npos)
+  {
+    return false;
+  }
+  const std::string name = assignment.substr(0, eq);
+  char* end = nullptr;
+  const double v = std::strtod(assignment.c_str() + eq + 1, &end);
+  if (end == assignment.c_str() + eq + 1 || *end != '\0')
+  {
+    return false;
+  }
+  const double rad = v * M_PI / 180.0;
+  const std::map<std::string, std::function<void()>> setters = {
+      {"rotation_threshold_deg", [&] { c.rotation_threshold = rad; }},
+      {"contact_threshold", [&] { c.contact_threshold = v; }},
+      {"contact_min_area", [&] { c.contact_min_area = v; }},
+      {"soft_stable_frames", [&] { c.soft_stable_frames = static_cast<int>(v); }},
+      {"hard_stable_frames", [&] { c.hard_stable_frames = static_cast<int>(v); }},
+      {"stable_motion", [&] { c.stable_motion = v; }},
+      {"onset_angle_deg", [&] { c.onset_angle = rad; }},
+      {"onset_translation", [&] { c.onset_translation = v; }},
+      {"onset_frames", [&] { c.onset_frames = static_cast<int>(v); }},
+      {"min_contact_markers", [&] { c.min_contact_markers = static_cast<int>(v); }},
+      {"contour_onset_angle_deg", [&] { c.contour_onset_angle = rad; }},
+      {"slip_margin_deg", [&] { c.slip_margin = rad; }},
+      {"slip_check_angle_deg", [&] { c.slip_check_angle = rad; }},
+      {"min_imprint_quality", [&] { c.min_imprint_quality = v; }},
+      {"stick_depth", [&] { c.stick_depth = v; }},
+      {"outlier", [&] { c.outlier = v; }},
+  };
+  const auto it = setters.find(name);
+  if (it == setters.end())
+  {
+    return false;
+  }
+  it->second();
+  return true;
 }
 }  // namespace
 
@@ -68,6 +116,25 @@ int main(int argc, char** argv)
     {
       fps = std::atof(argv[i + 1]);
     }
+    else if (!std::strcmp(argv[i], "--set"))
+    {
+      if (!setField(config, argv[i + 1]))
+      {
+        std::fprintf(stderr, "--set %s: expected NAME=NUMBER with a DetectorConfig threshold name\n", argv[i + 1]);
+        return 2;
+      }
+    }
+    else
+    {
+      std::fprintf(stderr, "unknown option %s\n", argv[i]);
+      return 2;
+    }
+  }
+  const std::string invalid = config.validate();
+  if (!invalid.empty())
+  {
+    std::fprintf(stderr, "bad configuration: %s\n", invalid.c_str());
+    return 2;
   }
   const std::string path = argv[1];
   const auto ends = [&](const char* ext) {

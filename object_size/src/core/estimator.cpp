@@ -1,0 +1,937 @@
+/**
+ * @file estimator.cpp
+ * @brief ObjectSizeEstimator: crop, voxels, RANSAC table, object clusters, measurement (METHOD.md section 7).
+ */
+#include "object_size/estimator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <stdexcept>
+
+#include <Eigen/Eigenvalues>
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/sample_consensus/ransac.h>
+#include <pcl/sample_consensus/sac_model_plane.h>
+
+namespace object_size
+{
+namespace
+{
+using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+
+// Coordinates beyond this are treated as invalid: no depth sensor measures a kilometre, and it keeps voxel keys in
+// 21 bits per axis for leaves down to 1 mm.
+constexpr float kMaxCoordinate = 1000.f;
+constexpr int64_t kKeyOffset = int64_t(1) << 20;
+constexpr uint64_t kKeyMask = (uint64_t(1) << 21) - 1;
+constexpr uint64_t kEmptyKey = ~uint64_t(0);
+
+std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
+std::string format(const char* fmt, ...)
+{
+  char buf[512];
+  va_list args;
+  va_start(args, fmt);
+  std::vsnprintf(buf, sizeof(buf), fmt, args);
+  va_end(args);
+  return buf;
+}
+
+/// Voxel centroids of a point subset, and which voxel each point went to. The grid is anchored at the origin, so a
+/// subset of the points falls into the same voxels as in the whole cloud.
+struct Voxels
+{
+  Cloud centroids;
+  std::vector<int> voxel_of;  // per entry of the input index list
+};
+
+void voxelise(const Cloud& cloud, const std::vector<int>& indices, float leaf, Voxels& out)
+{
+  out.centroids.clear();
+  out.voxel_of.assign(indices.size(), -1);
+  if (leaf <= 0.f)
+  {
+    out.centroids.reserve(indices.size());
+    for (size_t i = 0; i < indices.size(); ++i)
+    {
+      out.centroids.push_back(cloud[indices[i]]);
+      out.voxel_of[i] = static_cast<int>(i);
+    }
+    return;
+  }
+  // Open addressing hash on the packed voxel key: one pass, no sort, order of first appearance (deterministic).
+  size_t capacity = 16;
+  while (capacity < 2 * indices.size())
+    capacity <<= 1;
+  const int shift = 64 - __builtin_ctzll(capacity);
+  std::vector<uint64_t> keys(capacity, kEmptyKey);
+  std::vector<int> slots(capacity, -1);
+  std::vector<Eigen::Vector3d> sums;
+  std::vector<int> counts;
+  const float inv = 1.f / leaf;
+  uint64_t last_key = kEmptyKey;
+  int last_voxel = -1;
+  for (size_t i = 0; i < indices.size(); ++i)
+  {
+    const auto& p = cloud[indices[i]];
+    const uint64_t kx = uint64_t(int64_t(std::floor(p.x * inv)) + kKeyOffset) & kKeyMask;
+    const uint64_t ky = uint64_t(int64_t(std::floor(p.y * inv)) + kKeyOffset) & kKeyMask;
+    const uint64_t kz = uint64_t(int64_t(std::floor(p.z * inv)) + kKeyOffset) & kKeyMask;
+    const uint64_t key = (kx << 42) | (ky << 21) | kz;
+    int voxel = last_voxel;
+    if (key != last_key)
+    {
+      size_t slot = (key * 0x9E3779B97F4A7C15ull) >> shift;
+      while (keys[slot] != kEmptyKey && keys[slot] != key)
+        slot = (slot + 1) & (capacity - 1);
+      if (keys[slot] == kEmptyKey)
+      {
+        keys[slot] = key;
+        slots[slot] = static_cast<int>(sums.size());
+        sums.emplace_back(Eigen::Vector3d::Zero());
+        counts.push_back(0);
+      }
+      voxel = slots[slot];
+      last_key = key;
+      last_voxel = voxel;
+    }
+    sums[voxel] += Eigen::Vector3d(p.x, p.y, p.z);
+    ++counts[voxel];
+    out.voxel_of[i] = voxel;
+  }
+  out.centroids.resize(sums.size());
+  for (size_t v = 0; v < sums.size(); ++v)
+  {
+    const Eigen::Vector3d c = sums[v] / counts[v];
+    out.centroids[v].x = static_cast<float>(c.x());
+    out.centroids[v].y = static_cast<float>(c.y());
+    out.centroids[v].z = static_cast<float>(c.z());
+  }
+  out.centroids.width = static_cast<uint32_t>(out.centroids.size());
+  out.centroids.height = 1;
+}
+
+/// Value at fraction f of the sorted values (linear between neighbours); values is reordered.
+float percentile(std::vector<float>& values, float f)
+{
+  if (values.empty())
+    return 0.f;
+  const double pos = std::clamp(double(f), 0.0, 1.0) * double(values.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(pos));
+  std::nth_element(values.begin(), values.begin() + lo, values.end());
+  const float v_lo = values[lo];
+  if (lo + 1 >= values.size())
+    return v_lo;
+  const float v_hi = *std::min_element(values.begin() + lo + 1, values.end());
+  return v_lo + static_cast<float>(pos - double(lo)) * (v_hi - v_lo);
+}
+
+/// Ends of the extent of values between the low and high percentiles. With extrapolation, each end is continued to
+/// 0 % (100 %) along the slope of the quantile function over the next extent_span: a uniform spread (a flat face
+/// seen from above) then gives its full extent instead of 98 % of it, while a dense rim (a side face) barely moves.
+void extent(std::vector<float>& values, const Params& params, float& lo, float& hi)
+{
+  lo = percentile(values, params.extent_low);
+  hi = percentile(values, params.extent_high);
+  if (params.extent_span <= 0.f)
+    return;
+  const float span = params.extent_span;
+  const float lo_in = percentile(values, std::min(0.5f, params.extent_low + span));
+  const float hi_in = percentile(values, std::max(0.5f, params.extent_high - span));
+  lo -= (lo_in - lo) * params.extent_low / span;
+  hi += (hi - hi_in) * (1.f - params.extent_high) / span;
+}
+
+/// An orthonormal basis (u, v) of the plane with normal n, u x v = n.
+void planeBasis(const Eigen::Vector3f& n, Eigen::Vector3f& u, Eigen::Vector3f& v)
+{
+  const Eigen::Vector3f a = std::abs(n.x()) < 0.9f ? Eigen::Vector3f::UnitX() : Eigen::Vector3f::UnitY();
+  u = (a - a.dot(n) * n).normalized();
+  v = n.cross(u);
+}
+
+float cross2(const Eigen::Vector2f& o, const Eigen::Vector2f& a, const Eigen::Vector2f& b)
+{
+  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+}
+
+/// Counter-clockwise convex hull (Andrew's monotone chain); points is reordered.
+std::vector<Eigen::Vector2f> convexHull(std::vector<Eigen::Vector2f>& points)
+{
+  std::sort(points.begin(), points.end(),
+            [](const Eigen::Vector2f& a, const Eigen::Vector2f& b)
+            { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
+  std::vector<Eigen::Vector2f> hull(2 * points.size());
+  size_t k = 0;
+  for (size_t i = 0; i < points.size(); ++i)
+  {
+    while (k >= 2 && cross2(hull[k - 2], hull[k - 1], points[i]) <= 0.f)
+      --k;
+    hull[k++] = points[i];
+  }
+  for (size_t i = points.size() - 1, t = k + 1; i-- > 0;)
+  {
+    while (k >= t && cross2(hull[k - 2], hull[k - 1], points[i]) <= 0.f)
+      --k;
+    hull[k++] = points[i];
+  }
+  hull.resize(k > 1 ? k - 1 : k);
+  return hull;
+}
+
+/// Inside the hull grown by margin along each edge's outward normal. Fewer than 3 vertices: everything is inside.
+struct HullTest
+{
+  std::vector<Eigen::Vector2f> a;       // edge starts
+  std::vector<Eigen::Vector2f> normal;  // unit inward normals
+  float margin = 0.f;
+
+  HullTest(const std::vector<Eigen::Vector2f>& hull, float grow) : margin(grow)
+  {
+    if (hull.size() < 3)
+      return;
+    for (size_t i = 0; i < hull.size(); ++i)
+    {
+      const Eigen::Vector2f e = hull[(i + 1) % hull.size()] - hull[i];
+      const float len = e.norm();
+      if (len <= 0.f)
+        continue;
+      a.push_back(hull[i]);
+      normal.emplace_back(-e.y() / len, e.x() / len);
+    }
+  }
+  bool inside(const Eigen::Vector2f& p) const
+  {
+    for (size_t i = 0; i < a.size(); ++i)
+      if (normal[i].dot(p - a[i]) < -margin)
+        return false;
+    return true;
+  }
+};
+
+/// Statistical outlier removal: keep[i] = mean distance to the k nearest is within mean + stddev_mul x stddev.
+std::vector<char> statisticalInliers(const Cloud::ConstPtr& cloud, int k, float stddev_mul)
+{
+  const size_t n = cloud->size();
+  std::vector<char> keep(n, 1);
+  const int kk = std::min<int>(k, static_cast<int>(n) - 1);
+  if (kk < 1)
+    return keep;
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud(cloud);
+  std::vector<int> nn(kk + 1);
+  std::vector<float> d2(kk + 1);
+  std::vector<double> mean_dist(n, 0.0);
+  for (size_t i = 0; i < n; ++i)
+  {
+    const int found = tree.nearestKSearch((*cloud)[i], kk + 1, nn, d2);
+    double sum = 0.0;
+    // The first hit is the point itself.
+    for (int j = 1; j < found; ++j)
+      sum += std::sqrt(double(d2[j]));
+    mean_dist[i] = found > 1 ? sum / (found - 1) : 0.0;
+  }
+  double mean = 0.0, sq = 0.0;
+  for (double m : mean_dist)
+  {
+    mean += m;
+    sq += m * m;
+  }
+  mean /= double(n);
+  const double stddev = std::sqrt(std::max(0.0, sq / double(n) - mean * mean));
+  const double limit = mean + stddev_mul * stddev;
+  for (size_t i = 0; i < n; ++i)
+    keep[i] = mean_dist[i] <= limit;
+  return keep;
+}
+
+/// Moves each point onto the plane fitted to its k nearest neighbours: removes the sensor noise across the surface
+/// (which biases every extreme outwards) while keeping the point's place along it.
+void smoothOntoLocalPlanes(std::vector<Eigen::Vector3f>& pts, int k)
+{
+  const int n = static_cast<int>(pts.size());
+  const int kk = std::min(k, n);
+  if (kk < 4)
+    return;
+  Cloud::Ptr cloud(new Cloud);
+  cloud->resize(pts.size());
+  for (size_t i = 0; i < pts.size(); ++i)
+    (*cloud)[i].getVector3fMap() = pts[i];
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud(cloud);
+  std::vector<int> nn(kk);
+  std::vector<float> d2(kk);
+  for (int i = 0; i < n; ++i)
+  {
+    const int found = tree.nearestKSearch((*cloud)[i], kk, nn, d2);
+    if (found < 4)
+      continue;
+    Eigen::Vector3f mean = Eigen::Vector3f::Zero();
+    for (int j = 0; j < found; ++j)
+      mean += (*cloud)[nn[j]].getVector3fMap();
+    mean /= float(found);
+    Eigen::Matrix3f cov = Eigen::Matrix3f::Zero();
+    for (int j = 0; j < found; ++j)
+    {
+      const Eigen::Vector3f e = (*cloud)[nn[j]].getVector3fMap() - mean;
+      cov += e * e.transpose();
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3f> eig;
+    eig.computeDirect(cov);
+    const Eigen::Vector3f normal = eig.eigenvectors().col(0);
+    if (normal.allFinite())
+      pts[i] -= normal.dot(pts[i] - mean) * normal;
+  }
+}
+
+/// Euclidean clusters by breadth-first search over radius neighbours.
+std::vector<std::vector<int>> euclideanClusters(const Cloud::ConstPtr& cloud, float tolerance, int min_size,
+                                                int max_size, int& rejected_small, int& rejected_large,
+                                                int& largest_rejected)
+{
+  std::vector<std::vector<int>> clusters;
+  rejected_small = rejected_large = largest_rejected = 0;
+  if (cloud->empty())
+    return clusters;
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud(cloud);
+  std::vector<char> seen(cloud->size(), 0);
+  std::vector<int> nn;
+  std::vector<float> d2;
+  for (size_t seed = 0; seed < cloud->size(); ++seed)
+  {
+    if (seen[seed])
+      continue;
+    std::vector<int> cluster{ static_cast<int>(seed) };
+    seen[seed] = 1;
+    for (size_t q = 0; q < cluster.size(); ++q)
+    {
+      tree.radiusSearch((*cloud)[cluster[q]], tolerance, nn, d2);
+      for (int j : nn)
+        if (!seen[j])
+        {
+          seen[j] = 1;
+          cluster.push_back(j);
+        }
+    }
+    const int size = static_cast<int>(cluster.size());
+    if (size < min_size || size > max_size)
+    {
+      (size < min_size ? rejected_small : rejected_large)++;
+      largest_rejected = std::max(largest_rejected, size);
+      continue;
+    }
+    clusters.push_back(std::move(cluster));
+  }
+  return clusters;
+}
+
+/// The measuring steps shared by estimate() and measure(): height band, outlier filter, projection, axes, extents,
+/// pose. kept returns which entries of indices were measured.
+bool measurePoints(const Cloud& cloud, const std::vector<int>& indices, const Eigen::Vector4f& plane,
+                   const Params& params, Result& r, std::vector<int>& kept)
+{
+  const Eigen::Vector3f n = plane.head<3>();
+  const float d = plane[3];
+  std::vector<int> band;
+  band.reserve(indices.size());
+  for (int i : indices)
+  {
+    const auto& p = cloud[i];
+    const float h = n.dot(p.getVector3fMap()) + d;
+    if (h > params.min_height && h <= params.max_height)
+      band.push_back(i);
+  }
+  // Outliers are judged on voxel centroids (a regular density, and cheap), then their raw points are dropped.
+  Voxels vox;
+  voxelise(cloud, band, params.voxel_leaf, vox);
+  std::vector<char> keep_voxel(vox.centroids.size(), 1);
+  if (params.outlier_filter && vox.centroids.size() > 3)
+  {
+    Cloud::Ptr centroids(new Cloud(vox.centroids));
+    keep_voxel = statisticalInliers(centroids, params.outlier_neighbours, params.outlier_stddev);
+  }
+  std::vector<Eigen::Vector3f> pts;
+  kept.clear();
+  if (params.full_resolution)
+  {
+    for (size_t i = 0; i < band.size(); ++i)
+      if (keep_voxel[vox.voxel_of[i]])
+      {
+        pts.push_back(cloud[band[i]].getVector3fMap());
+        kept.push_back(band[i]);
+      }
+  }
+  else
+  {
+    for (size_t v = 0; v < vox.centroids.size(); ++v)
+      if (keep_voxel[v])
+        pts.push_back(vox.centroids[v].getVector3fMap());
+    for (size_t i = 0; i < band.size(); ++i)
+      if (keep_voxel[vox.voxel_of[i]])
+        kept.push_back(band[i]);
+  }
+  if (pts.size() < 3)
+  {
+    r.status = Status::kNoObject;
+    r.message = format("NO_OBJECT: %zu points between %.3f and %.3f m above the table after the outlier filter",
+                       pts.size(), params.min_height, params.max_height);
+    return false;
+  }
+
+  if (params.smooth_neighbours > 0)
+    smoothOntoLocalPlanes(pts, params.smooth_neighbours);
+  Eigen::Vector3f u, v;
+  planeBasis(n, u, v);
+  const size_t m = pts.size();
+  std::vector<Eigen::Vector2f> q(m);
+  std::vector<float> heights(m);
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (size_t i = 0; i < m; ++i)
+  {
+    // Projecting on the plane only removes the normal component, so these are the projection's coordinates.
+    q[i] = Eigen::Vector2f(pts[i].dot(u), pts[i].dot(v));
+    heights[i] = n.dot(pts[i]) + d;
+    mean += q[i].cast<double>();
+  }
+  mean /= double(m);
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (size_t i = 0; i < m; ++i)
+  {
+    const Eigen::Vector2d e = q[i].cast<double>() - mean;
+    cov += e * e.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov / double(m));
+  // Eigenvalues ascend: the last vector is the principal axis (largest singular value of the centred points).
+  Eigen::Vector2f e1 = eig.eigenvectors().col(1).cast<float>().normalized();
+  if (!e1.allFinite())
+    e1 = Eigen::Vector2f::UnitX();
+  Eigen::Vector2f e2(-e1.y(), e1.x());
+
+  std::vector<float> s(m), t(m);
+  const Eigen::Vector2f c = mean.cast<float>();
+  for (size_t i = 0; i < m; ++i)
+  {
+    s[i] = (q[i] - c).dot(e1);
+    t[i] = (q[i] - c).dot(e2);
+  }
+  float length, width, cs, ct;
+  if (params.method == Method::kExtent)
+  {
+    float s_lo, s_hi, t_lo, t_hi;
+    extent(s, params, s_lo, s_hi);
+    extent(t, params, t_lo, t_hi);
+    length = s_hi - s_lo;
+    width = t_hi - t_lo;
+    cs = 0.5f * (s_lo + s_hi);
+    ct = 0.5f * (t_lo + t_hi);
+  }
+  else
+  {
+    for (auto& x : s)
+      x = std::abs(x);
+    for (auto& x : t)
+      x = std::abs(x);
+    length = 2.f * percentile(s, params.paper_percentile);
+    width = 2.f * percentile(t, params.paper_percentile);
+    cs = ct = 0.f;
+  }
+  // Length is the longer side: with a near-square footprint the variance can favour the other axis.
+  if (width > length)
+  {
+    std::swap(length, width);
+    std::swap(cs, ct);
+    const Eigen::Vector2f old_e1 = e1;
+    e1 = e2;
+    e2 = -old_e1;
+  }
+  const Eigen::Vector2f centre2 = c + cs * e1 + ct * e2;
+  const float height = params.height_percentile >= 1.f ? *std::max_element(heights.begin(), heights.end())
+                                                       : percentile(heights, params.height_percentile);
+
+  Eigen::Vector3f x_axis = (e1.x() * u + e1.y() * v).normalized();
+  // Deterministic sign: x points along +x of the cloud frame (else +y) so repeated estimates agree.
+  if (x_axis.x() < -1e-3f || (std::abs(x_axis.x()) <= 1e-3f && x_axis.y() < 0.f))
+    x_axis = -x_axis;
+  r.axes.col(0) = x_axis;
+  r.axes.col(2) = n;
+  r.axes.col(1) = n.cross(x_axis);
+  r.orientation = Eigen::Quaternionf(r.axes).normalized();
+  r.length = length;
+  r.width = width;
+  r.height = height;
+  // The plane point with in-plane coordinates centre2 is centre2.x u + centre2.y v - d n.
+  r.position = centre2.x() * u + centre2.y() * v - d * n + 0.5f * height * n;
+  r.num_points = static_cast<uint32_t>(m);
+  r.status = Status::kOk;
+  return true;
+}
+
+template <typename PointT>
+Cloud::Ptr toXyz(const pcl::PointCloud<PointT>& in)
+{
+  Cloud::Ptr out(new Cloud);
+  out->resize(in.size());
+  for (size_t i = 0; i < in.size(); ++i)
+  {
+    (*out)[i].x = in[i].x;
+    (*out)[i].y = in[i].y;
+    (*out)[i].z = in[i].z;
+  }
+  out->width = in.width;
+  out->height = in.height;
+  if (size_t(out->width) * out->height != out->size())
+  {
+    out->width = static_cast<uint32_t>(out->size());
+    out->height = 1;
+  }
+  out->is_dense = in.is_dense;
+  out->sensor_origin_ = in.sensor_origin_;
+  out->sensor_orientation_ = in.sensor_orientation_;
+  return out;
+}
+}  // namespace
+
+const char* toString(Status status)
+{
+  switch (status)
+  {
+    case Status::kOk:
+      return "OK";
+    case Status::kEmptyCloud:
+      return "EMPTY_CLOUD";
+    case Status::kNoValidPoints:
+      return "NO_VALID_POINTS";
+    case Status::kNoPlane:
+      return "NO_PLANE";
+    case Status::kPlaneNotHorizontal:
+      return "PLANE_NOT_HORIZONTAL";
+    case Status::kNoObject:
+      return "NO_OBJECT";
+    case Status::kObjectAtEdge:
+      return "OBJECT_AT_EDGE";
+    case Status::kInvalidParams:
+      return "INVALID_PARAMS";
+  }
+  return "UNKNOWN";
+}
+
+std::string Params::validate() const
+{
+  auto bad = [](const char* what) { return std::string(what); };
+  if (workspace_min.hasNaN())
+    return bad("workspace_min must not be NaN");
+  if (workspace_max.hasNaN())
+    return bad("workspace_max must not be NaN");
+  if ((workspace_min.array() >= workspace_max.array()).any())
+    return bad("workspace_min must be below workspace_max on every axis");
+  if (!(voxel_leaf == 0.f || (voxel_leaf >= 0.001f && voxel_leaf <= 0.1f)))
+    return bad("voxel_leaf must be 0 (off) or in [0.001, 0.1] m");
+  if (!(plane_distance > 0.f && plane_distance <= 0.1f))
+    return bad("plane_distance must be in (0, 0.1] m");
+  if (plane_max_iterations < 1)
+    return bad("plane_max_iterations must be >= 1");
+  if (plane_attempts < 1)
+    return bad("plane_attempts must be >= 1");
+  if (min_plane_points < 3)
+    return bad("min_plane_points must be >= 3");
+  if (!(min_plane_fraction >= 0.f && min_plane_fraction <= 1.f))
+    return bad("min_plane_fraction must be in [0, 1]");
+  if (!auto_up && !(up.allFinite() && up.norm() > 1e-6f))
+    return bad("up must be a finite non-zero vector (or set auto_up)");
+  if (!(max_tilt > 0.f && max_tilt <= float(M_PI / 2 + 1e-6)))
+    return bad("max_tilt must be in (0, pi/2] rad");
+  if (!(min_height >= 0.f && min_height < max_height))
+    return bad("min_height must be in [0, max_height)");
+  if (!std::isfinite(max_height))
+    return bad("max_height must be finite");
+  if (!(table_margin >= 0.f && std::isfinite(table_margin)))
+    return bad("table_margin must be >= 0 m");
+  if (!(cluster_tolerance > 0.f && cluster_tolerance <= 1.f))
+    return bad("cluster_tolerance must be in (0, 1] m");
+  if (min_cluster_size < 1)
+    return bad("min_cluster_size must be >= 1");
+  if (max_cluster_size < min_cluster_size)
+    return bad("max_cluster_size must be >= min_cluster_size");
+  if (use_target_point && !target_point.allFinite())
+    return bad("target_point must be finite when use_target_point is set");
+  if (outlier_neighbours < 1)
+    return bad("outlier_neighbours must be >= 1");
+  if (!(outlier_stddev > 0.f))
+    return bad("outlier_stddev must be > 0");
+  if (!(extent_low >= 0.f && extent_low < 0.5f))
+    return bad("extent_low must be in [0, 0.5)");
+  if (!(extent_high > extent_low && extent_high <= 1.f))
+    return bad("extent_high must be in (extent_low, 1]");
+  if (!(extent_span >= 0.f && extent_span <= 0.2f))
+    return bad("extent_span must be in [0, 0.2] (0 = no extrapolation)");
+  if (smooth_neighbours < 0 || smooth_neighbours > 100)
+    return bad("smooth_neighbours must be in [0, 100] (0 = off)");
+  if (!(paper_percentile > 0.f && paper_percentile <= 1.f))
+    return bad("paper_percentile must be in (0, 1]");
+  if (!(height_percentile > 0.f && height_percentile <= 1.f))
+    return bad("height_percentile must be in (0, 1]");
+  if (!(edge_margin >= 0.f))
+    return bad("edge_margin must be >= 0 m");
+  if (image_border < 0)
+    return bad("image_border must be >= 0 px");
+  return std::string();
+}
+
+std::string checkXyzFields(const std::vector<std::string>& field_names)
+{
+  std::string missing, has;
+  for (const char* f : { "x", "y", "z" })
+    if (std::find(field_names.begin(), field_names.end(), f) == field_names.end())
+      missing += (missing.empty() ? "" : ", ") + std::string(f);
+  if (missing.empty())
+    return missing;
+  for (const auto& f : field_names)
+    has += (has.empty() ? "" : ", ") + f;
+  return "missing field(s) " + missing + " (has: " + (has.empty() ? "none" : has) + ")";
+}
+
+ObjectSizeEstimator::ObjectSizeEstimator(const Params& params)
+{
+  const std::string error = setParams(params);
+  if (!error.empty())
+    throw std::invalid_argument("object_size: " + error);
+}
+
+std::string ObjectSizeEstimator::setParams(const Params& params)
+{
+  std::string error = params.validate();
+  if (error.empty())
+  {
+    params_ = params;
+    if (!params_.auto_up)
+      params_.up.normalize();
+  }
+  return error;
+}
+
+Result ObjectSizeEstimator::estimate(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud) const
+{
+  if (!cloud || cloud->empty())
+  {
+    Result r;
+    r.status = Status::kEmptyCloud;
+    r.message = cloud ? "EMPTY_CLOUD: the cloud has no points" : "EMPTY_CLOUD: null cloud";
+    return r;
+  }
+  return run(*cloud);
+}
+
+Result ObjectSizeEstimator::estimate(const pcl::PointCloud<pcl::PointXYZRGB>::ConstPtr& cloud) const
+{
+  if (!cloud || cloud->empty())
+    return estimate(Cloud::ConstPtr());
+  return run(*toXyz(*cloud));
+}
+
+Result ObjectSizeEstimator::estimate(const pcl::PointCloud<pcl::PointXYZRGBA>::ConstPtr& cloud) const
+{
+  if (!cloud || cloud->empty())
+    return estimate(Cloud::ConstPtr());
+  return run(*toXyz(*cloud));
+}
+
+Result ObjectSizeEstimator::measure(const pcl::PointCloud<pcl::PointXYZ>& object, const Eigen::Vector4f& plane) const
+{
+  Result r;
+  const float norm = plane.head<3>().norm();
+  if (!plane.allFinite() || norm < 1e-6f)
+  {
+    r.status = Status::kNoPlane;
+    r.message = "NO_PLANE: the given plane has no finite normal";
+    return r;
+  }
+  r.has_plane = true;
+  r.plane = plane / norm;
+  std::vector<int> indices;
+  indices.reserve(object.size());
+  for (size_t i = 0; i < object.size(); ++i)
+  {
+    const auto& p = object[i];
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::abs(p.x) < kMaxCoordinate &&
+        std::abs(p.y) < kMaxCoordinate && std::abs(p.z) < kMaxCoordinate)
+      indices.push_back(static_cast<int>(i));
+  }
+  std::vector<int> kept;
+  if (measurePoints(object, indices, r.plane, params_, r, kept))
+    r.message = format("OK: %.3f x %.3f x %.3f m from %u points", r.length, r.width, r.height, r.num_points);
+  return r;
+}
+
+Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) const
+{
+  const Params& P = params_;
+  Result r;
+  const bool organised = cloud.height > 1 && size_t(cloud.width) * cloud.height == cloud.size();
+
+  // 1. Finite points inside the workspace box.
+  std::vector<int> valid;
+  valid.reserve(cloud.size());
+  size_t finite = 0;
+  for (size_t i = 0; i < cloud.size(); ++i)
+  {
+    const auto& p = cloud[i];
+    if (!(std::abs(p.x) < kMaxCoordinate && std::abs(p.y) < kMaxCoordinate && std::abs(p.z) < kMaxCoordinate))
+      continue;  // also NaN and inf
+    ++finite;
+    if (p.x < P.workspace_min.x() || p.y < P.workspace_min.y() || p.z < P.workspace_min.z() ||
+        p.x > P.workspace_max.x() || p.y > P.workspace_max.y() || p.z > P.workspace_max.z())
+      continue;
+    valid.push_back(static_cast<int>(i));
+  }
+  if (valid.empty())
+  {
+    r.status = Status::kNoValidPoints;
+    r.message = finite == 0
+                    ? format("NO_VALID_POINTS: all %zu points are NaN or infinite", cloud.size())
+                    : format("NO_VALID_POINTS: none of the %zu finite points lies inside the workspace box", finite);
+    return r;
+  }
+
+  // 2. Voxels for segmentation.
+  Voxels vox;
+  voxelise(cloud, valid, P.voxel_leaf, vox);
+  Cloud::Ptr centroids(new Cloud);
+  centroids->swap(vox.centroids);
+  const size_t num_voxels = centroids->size();
+
+  // 3. The table: the largest plane within max_tilt of up; tilted planes (walls) are removed and RANSAC rerun.
+  std::vector<int> remaining(num_voxels);
+  for (size_t i = 0; i < num_voxels; ++i)
+    remaining[i] = static_cast<int>(i);
+  const size_t min_inliers =
+      std::max<size_t>(size_t(P.min_plane_points), size_t(std::ceil(P.min_plane_fraction * float(num_voxels))));
+  Eigen::Vector4f plane = Eigen::Vector4f::Zero();
+  std::vector<int> plane_inliers;
+  int walls = 0;
+  float wall_tilt = 0.f;
+  size_t best_rejected_size = 0;
+  for (int attempt = 0; attempt < P.plane_attempts && remaining.size() >= min_inliers; ++attempt)
+  {
+    auto model = std::make_shared<pcl::SampleConsensusModelPlane<pcl::PointXYZ>>(centroids, remaining);
+    pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, P.plane_distance);
+    ransac.setMaxIterations(P.plane_max_iterations);
+    if (!ransac.computeModel())
+      break;
+    std::vector<int> inliers;
+    Eigen::VectorXf coeffs, refined;
+    ransac.getInliers(inliers);
+    ransac.getModelCoefficients(coeffs);
+    if (inliers.size() < 3 || coeffs.size() != 4)
+      break;
+    model->optimizeModelCoefficients(inliers, coeffs, refined);
+    if (refined.size() == 4 && refined.allFinite() && refined.head<3>().norm() > 1e-6f)
+      coeffs = refined;
+    coeffs /= coeffs.head<3>().norm();
+    model->selectWithinDistance(coeffs, P.plane_distance, inliers);
+    if (inliers.size() < min_inliers)
+    {
+      best_rejected_size = std::max(best_rejected_size, inliers.size());
+      break;
+    }
+    Eigen::Vector4f c = coeffs.head<4>();
+    float tilt = 0.f;
+    if (P.auto_up)
+    {
+      const Eigen::Vector3f origin = cloud.sensor_origin_.head<3>();
+      if (c.head<3>().dot(origin) + c[3] < 0.f)
+        c = -c;
+    }
+    else
+    {
+      if (c.head<3>().dot(P.up) < 0.f)
+        c = -c;
+      tilt = std::acos(std::clamp(c.head<3>().dot(P.up), -1.f, 1.f));
+      if (tilt > P.max_tilt)
+      {
+        ++walls;
+        wall_tilt = walls == 1 ? tilt : std::min(wall_tilt, tilt);
+        std::vector<char> is_inlier(num_voxels, 0);
+        for (int i : inliers)
+          is_inlier[i] = 1;
+        remaining.erase(std::remove_if(remaining.begin(), remaining.end(), [&](int i) { return is_inlier[i]; }),
+                        remaining.end());
+        continue;
+      }
+    }
+    plane = c;
+    r.plane_tilt = tilt;
+    plane_inliers = std::move(inliers);
+    break;
+  }
+  if (plane_inliers.empty())
+  {
+    if (walls > 0)
+    {
+      r.status = Status::kPlaneNotHorizontal;
+      r.message = format(
+          "PLANE_NOT_HORIZONTAL: %d plane(s) found, the least tilted %.1f deg from up (max_tilt %.1f "
+          "deg); a wall? check up/max_tilt",
+          walls, wall_tilt * 180.0 / M_PI, P.max_tilt * 180.0 / M_PI);
+    }
+    else
+    {
+      r.status = Status::kNoPlane;
+      r.message = format(
+          "NO_PLANE: no plane with %zu inliers (min_plane_points %d, min_plane_fraction %.2f of %zu "
+          "points); best %zu",
+          min_inliers, P.min_plane_points, P.min_plane_fraction, num_voxels, best_rejected_size);
+    }
+    return r;
+  }
+  r.has_plane = true;
+  r.plane = plane;
+  r.plane_inliers = static_cast<uint32_t>(plane_inliers.size());
+  const Eigen::Vector3f n = plane.head<3>();
+  const float d = plane[3];
+
+  // 4. Table points for the caller, and the table's outline.
+  for (int i : valid)
+    if (std::abs(n.dot(cloud[i].getVector3fMap()) + d) <= P.plane_distance)
+      r.table_indices.push_back(i);
+  Eigen::Vector3f u, v;
+  planeBasis(n, u, v);
+  std::vector<Eigen::Vector2f> table2;
+  if (P.within_table)
+  {
+    table2.reserve(plane_inliers.size());
+    for (int i : plane_inliers)
+    {
+      const Eigen::Vector3f p = (*centroids)[i].getVector3fMap();
+      table2.emplace_back(p.dot(u), p.dot(v));
+    }
+  }
+  const HullTest hull(P.within_table ? convexHull(table2) : std::vector<Eigen::Vector2f>(), P.table_margin);
+  auto candidate = [&](const Eigen::Vector3f& p)
+  {
+    const float h = n.dot(p) + d;
+    return h > P.min_height && h <= P.max_height && hull.inside(Eigen::Vector2f(p.dot(u), p.dot(v)));
+  };
+
+  // 5. Object candidates and their clusters, on the voxels.
+  Cloud::Ptr cand(new Cloud);
+  std::vector<int> cand_voxel;
+  for (size_t i = 0; i < num_voxels; ++i)
+    if (candidate((*centroids)[i].getVector3fMap()))
+    {
+      cand->push_back((*centroids)[i]);
+      cand_voxel.push_back(static_cast<int>(i));
+    }
+  if (cand->empty())
+  {
+    r.status = Status::kNoObject;
+    r.message = format("NO_OBJECT: table found (%u points), nothing %.3f to %.3f m above it%s", r.plane_inliers,
+                       P.min_height, P.max_height, P.within_table ? " over it" : "");
+    return r;
+  }
+  int small = 0, large = 0, largest_rejected = 0;
+  auto all_clusters = euclideanClusters(cand, P.cluster_tolerance, P.min_cluster_size, P.max_cluster_size, small, large,
+                                        largest_rejected);
+  // A cluster that reaches the top of the height band goes on above it: a wall, a person, the arm; not an object.
+  int tall = 0;
+  std::vector<std::vector<int>> clusters;
+  for (auto& c : all_clusters)
+  {
+    float top = -std::numeric_limits<float>::infinity();
+    for (int i : c)
+      top = std::max(top, n.dot((*cand)[i].getVector3fMap()) + d);
+    if (top > P.max_height - P.plane_distance)
+      ++tall;
+    else
+      clusters.push_back(std::move(c));
+  }
+  r.num_clusters = static_cast<uint32_t>(clusters.size());
+  if (clusters.empty() && tall > 0)
+  {
+    r.status = Status::kNoObject;
+    r.message = format(
+        "NO_OBJECT: the %d cluster(s) above the table reach max_height %.3f m (background, not an "
+        "object on the table)",
+        tall, P.max_height);
+    return r;
+  }
+  if (clusters.empty())
+  {
+    r.status = Status::kNoObject;
+    r.message = format(
+        "NO_OBJECT: %zu points above the table form %d cluster(s) smaller than min_cluster_size %d "
+        "and %d larger than max_cluster_size %d (largest rejected %d)",
+        cand->size(), small, P.min_cluster_size, large, P.max_cluster_size, largest_rejected);
+    return r;
+  }
+
+  // 6. The target cluster.
+  size_t best = 0;
+  if (P.use_target_point)
+  {
+    float best_d2 = std::numeric_limits<float>::infinity();
+    for (size_t c = 0; c < clusters.size(); ++c)
+      for (int i : clusters[c])
+      {
+        const float d2 = ((*cand)[i].getVector3fMap() - P.target_point).squaredNorm();
+        if (d2 < best_d2)
+        {
+          best_d2 = d2;
+          best = c;
+        }
+      }
+  }
+  else
+  {
+    for (size_t c = 1; c < clusters.size(); ++c)
+      if (clusters[c].size() > clusters[best].size())
+        best = c;
+  }
+
+  // 7. Raw points of the cluster's voxels that are themselves in the band (voxels straddle the min_height line).
+  std::vector<char> in_cluster(num_voxels, 0);
+  for (int i : clusters[best])
+    in_cluster[cand_voxel[i]] = 1;
+  std::vector<int> object;
+  for (size_t k = 0; k < valid.size(); ++k)
+    if (in_cluster[vox.voxel_of[k]] && candidate(cloud[valid[k]].getVector3fMap()))
+      object.push_back(valid[k]);
+
+  if (!measurePoints(cloud, object, plane, P, r, r.object_indices))
+    return r;
+
+  // 8. Cut-off objects: near a finite face of the workspace box, or the image border.
+  for (int i : r.object_indices)
+  {
+    const Eigen::Vector3f p = cloud[i].getVector3fMap();
+    for (int a = 0; a < 3; ++a)
+      if ((std::isfinite(P.workspace_min[a]) && p[a] - P.workspace_min[a] < P.edge_margin) ||
+          (std::isfinite(P.workspace_max[a]) && P.workspace_max[a] - p[a] < P.edge_margin))
+        r.at_workspace_edge = true;
+    if (organised)
+    {
+      const int col = i % int(cloud.width), row = i / int(cloud.width);
+      if (col < P.image_border || row < P.image_border || col >= int(cloud.width) - P.image_border ||
+          row >= int(cloud.height) - P.image_border)
+        r.at_image_border = true;
+    }
+  }
+  const std::string summary = format("%.3f x %.3f x %.3f m from %u points (%u cluster(s), table %u points)", r.length,
+                                     r.width, r.height, r.num_points, r.num_clusters, r.plane_inliers);
+  if (r.at_workspace_edge || r.at_image_border)
+  {
+    r.status = Status::kObjectAtEdge;
+    r.message = std::string("OBJECT_AT_EDGE: the cluster touches the ") + (r.at_workspace_edge ? "workspace box" : "") +
+                (r.at_workspace_edge && r.at_image_border ? " and the " : "") +
+                (r.at_image_border ? "image border" : "") + " and may be cut off; " + summary;
+  }
+  else
+  {
+    r.status = Status::kOk;
+    r.message = "OK: " + summary;
+  }
+  return r;
+}
+}  // namespace object_size

@@ -1,0 +1,168 @@
+/**
+ * @file benchmark.cpp
+ * @brief Time ObjectSizeEstimator::estimate() per cloud: the real 640x480 PCD scenes, synthetic 640x576 organised
+ *        clouds (Azure Kinect NFOV unbinned) and a scaling table over cloud sizes. Run it on one core:
+ *        taskset -c 0 object_size_benchmark [--data DIR] [--runs N]
+ */
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <pcl/io/pcd_io.h>
+
+#include "object_size/estimator.h"
+
+#ifndef OBJECT_SIZE_DATA_DIR
+#define OBJECT_SIZE_DATA_DIR "../shared/data"
+#endif
+
+using object_size::ObjectSizeEstimator;
+using object_size::Params;
+using object_size::Result;
+namespace syn = object_size::synthetic;
+using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+
+namespace
+{
+struct Timing
+{
+  double median = 0.0, p90 = 0.0;
+  Result last;
+};
+
+Timing timeIt(const ObjectSizeEstimator& est, const Cloud::ConstPtr& cloud, int runs)
+{
+  std::vector<double> ms;
+  Timing t;
+  // One warm-up run (page faults, allocator).
+  t.last = est.estimate(cloud);
+  for (int i = 0; i < runs; ++i)
+  {
+    const auto t0 = std::chrono::steady_clock::now();
+    t.last = est.estimate(cloud);
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(ms.begin(), ms.end());
+  t.median = ms[ms.size() / 2];
+  t.p90 = ms[std::min(ms.size() - 1, size_t(std::ceil(0.9 * ms.size())) - 1)];
+  return t;
+}
+
+/// A box and a lying cylinder on a table, seen from 0.75 m at 55 deg, rendered at width x height (same field of
+/// view at every size).
+Cloud::Ptr syntheticScene(int width, int height, Params& params, uint32_t seed)
+{
+  syn::Scene scene;
+  scene.table_pose.linear() = Eigen::AngleAxisf(0.05f, Eigen::Vector3f::UnitX()).toRotationMatrix();
+  syn::Box box;
+  box.pose =
+      scene.table_pose * Eigen::Translation3f(0.05f, 0.02f, 0.025f) * Eigen::AngleAxisf(0.5f, Eigen::Vector3f::UnitZ());
+  scene.boxes.push_back(box);
+  syn::Cylinder cyl;
+  cyl.pose = scene.table_pose * Eigen::Translation3f(-0.15f, -0.05f, 0.03f) *
+             Eigen::AngleAxisf(1.57f, Eigen::Vector3f::UnitY());
+  scene.cylinders.push_back(cyl);
+  syn::Camera cam;
+  const float scale = float(width) / 640.f;
+  cam.width = width;
+  cam.height = height;
+  cam.fx = cam.fy = 504.f * scale;
+  cam.cx = 0.5f * width;
+  cam.cy = 0.5f * height;
+  cam.pose = syn::lookAt(Eigen::Vector3f(0.2f, -0.45f, 0.65f), Eigen::Vector3f::Zero());
+  params.up = cam.pose.linear().transpose() * Eigen::Vector3f::UnitZ();
+  return syn::render(scene, cam, 0.002f, 0.01f, seed);
+}
+
+size_t finitePoints(const Cloud& c)
+{
+  return std::count_if(c.begin(), c.end(), [](const pcl::PointXYZ& p) { return std::isfinite(p.z); });
+}
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  std::string data = OBJECT_SIZE_DATA_DIR;
+  int runs = 20;
+  for (int i = 1; i < argc; ++i)
+  {
+    const std::string a = argv[i];
+    if (a == "--data" && i + 1 < argc)
+      data = argv[++i];
+    else if (a == "--runs" && i + 1 < argc)
+      runs = std::max(1, std::atoi(argv[++i]));
+    else
+    {
+      std::fprintf(stderr, "usage: %s [--data DIR] [--runs N]\n", argv[0]);
+      return 2;
+    }
+  }
+  std::printf("estimate() wall time, %d runs per cloud (run under taskset -c 0 for one core)\n\n", runs);
+  std::printf("%-40s %8s %8s %8s %8s  %s\n", "cloud", "points", "finite", "median", "p90", "status");
+
+  // The datasets are optical frames of cameras looking ~45 deg down (see evaluate_mosd).
+  Params real;
+  real.up = Eigen::Vector3f(0.f, -1.f, -1.f);
+  std::vector<std::string> files;
+  for (int id : { 0, 10, 31, 43, 47 })
+    files.push_back(data + "/tabletop/mosd/test" + std::to_string(id) + ".pcd");
+  files.push_back(data + "/tabletop/pcl/table_scene_mug_stereo_textured.pcd");
+  files.push_back(data + "/tabletop/pcl/milk_cartoon_all_small_clorox.pcd");
+  std::vector<double> real_medians;
+  for (const auto& f : files)
+  {
+    Cloud::Ptr cloud(new Cloud);
+    if (pcl::io::loadPCDFile(f, *cloud) < 0)
+    {
+      std::printf("%-40s cannot read, skipped\n", f.c_str());
+      continue;
+    }
+    const Timing t = timeIt(ObjectSizeEstimator(real), cloud, runs);
+    real_medians.push_back(t.median);
+    std::printf("%-40s %8zu %8zu %8.1f %8.1f  %s\n", f.substr(f.rfind('/') + 1).c_str(), cloud->size(),
+                finitePoints(*cloud), t.median, t.p90, object_size::toString(t.last.status));
+  }
+
+  // Synthetic Azure Kinect NFOV unbinned clouds, three noise seeds.
+  std::vector<double> kinect_medians;
+  for (uint32_t seed = 1; seed <= 3; ++seed)
+  {
+    Params p;
+    const Cloud::Ptr cloud = syntheticScene(640, 576, p, seed);
+    const Timing t = timeIt(ObjectSizeEstimator(p), cloud, runs);
+    kinect_medians.push_back(t.median);
+    std::printf("%-40s %8zu %8zu %8.1f %8.1f  %s (L %.1f mm)\n",
+                ("synthetic 640x576 seed " + std::to_string(seed)).c_str(), cloud->size(), finitePoints(*cloud),
+                t.median, t.p90, object_size::toString(t.last.status), 1e3 * t.last.length);
+  }
+
+  std::printf("\nScaling (synthetic scene, same field of view):\n");
+  std::printf("%-12s %8s %8s %8s %8s %12s %12s\n", "size", "points", "finite", "median", "p90", "voxel 0.01",
+              "no smoothing");
+  const std::vector<std::pair<int, int>> sizes = { { 320, 250 }, { 452, 354 }, { 640, 576 }, { 1280, 800 } };
+  for (const auto& [w, h] : sizes)
+  {
+    Params p;
+    const Cloud::Ptr cloud = syntheticScene(w, h, p, 1);
+    const Timing t = timeIt(ObjectSizeEstimator(p), cloud, runs);
+    Params coarse = p;
+    coarse.voxel_leaf = 0.01f;
+    const Timing tc = timeIt(ObjectSizeEstimator(coarse), cloud, std::max(1, runs / 2));
+    Params raw = p;
+    raw.smooth_neighbours = 0;
+    const Timing tr = timeIt(ObjectSizeEstimator(raw), cloud, std::max(1, runs / 2));
+    std::printf("%4dx%-7d %8zu %8zu %8.1f %8.1f %12.1f %12.1f\n", w, h, cloud->size(), finitePoints(*cloud), t.median,
+                t.p90, tc.median, tr.median);
+  }
+  auto med = [](std::vector<double> v)
+  {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[v.size() / 2];
+  };
+  std::printf("\nmedian over real clouds %.1f ms; over synthetic 640x576 %.1f ms (target <= 100 ms on one core)\n",
+              med(real_medians), med(kinect_medians));
+  return 0;
+}

@@ -1,0 +1,44 @@
+# Plain CMake build of the ROS-free core, its gtest and the two tools, for work outside catkin:
+#   cmake -S object_size/standalone -B /tmp/os_build -DCMAKE_BUILD_TYPE=Release && make -C /tmp/os_build -j2
+cmake_minimum_required(VERSION 3.10)
+project(object_size_standalone CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+add_compile_options(-Wall -Wextra)
+
+get_filename_component(PKG_DIR "${CMAKE_CURRENT_SOURCE_DIR}/.." ABSOLUTE)
+get_filename_component(SHARED_DATA "${PKG_DIR}/../../shared/data" ABSOLUTE)
+
+# The core needs only common, kdtree and sample_consensus; io is for the tools' PCD files. find_package(PCL ... io)
+# drags in VTK, whose Debian config fails without MPI, so pcl_io is found as a plain library.
+find_package(PCL 1.10 REQUIRED COMPONENTS common kdtree sample_consensus)
+find_library(PCL_IO_LIBRARIES NAMES pcl_io HINTS ${PCL_LIBRARY_DIRS} REQUIRED)
+find_package(Eigen3 REQUIRED)
+find_package(GTest)
+
+add_library(object_size_core ${PKG_DIR}/src/core/estimator.cpp ${PKG_DIR}/src/core/synthetic.cpp)
+target_include_directories(object_size_core PUBLIC ${PKG_DIR}/include ${PCL_INCLUDE_DIRS})
+target_compile_definitions(object_size_core PUBLIC ${PCL_DEFINITIONS})
+target_link_libraries(object_size_core PUBLIC ${PCL_COMMON_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
+                                              ${PCL_SAMPLE_CONSENSUS_LIBRARIES} Eigen3::Eigen)
+
+add_executable(object_size_evaluate_mosd ${PKG_DIR}/src/tools/evaluate_mosd.cpp)
+target_link_libraries(object_size_evaluate_mosd object_size_core ${PCL_IO_LIBRARIES})
+target_compile_definitions(object_size_evaluate_mosd PRIVATE OBJECT_SIZE_DATA_DIR="${SHARED_DATA}")
+
+add_executable(object_size_benchmark ${PKG_DIR}/src/tools/benchmark.cpp)
+target_link_libraries(object_size_benchmark object_size_core ${PCL_IO_LIBRARIES})
+target_compile_definitions(object_size_benchmark PRIVATE OBJECT_SIZE_DATA_DIR="${SHARED_DATA}")
+
+if(GTest_FOUND)
+  enable_testing()
+  # The project's shared gtest main.
+  add_executable(object_size_test ${PKG_DIR}/test/test_estimator.cpp ${PKG_DIR}/../rotation_detector/test/gtest_main.cpp)
+  target_link_libraries(object_size_test object_size_core GTest::gtest)
+  add_test(NAME object_size_test COMMAND object_size_test)
+endif()

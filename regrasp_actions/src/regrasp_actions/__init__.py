@@ -1,0 +1,6 @@
+"""regrasp_actions: the pure-Python core of the Regrasp action (no ROS imports here).
+
+- `regrasp_actions.policy`: where to grasp next along the object's principal axis (paper and secant policies).
+- `regrasp_actions.ur5e_kinematics`: UR5e forward / analytic inverse kinematics and straight-line sampling.
+- `regrasp_actions.geometry`: quaternions, the top-down grasp pose, the sensor-to-axis direction sign.
+"""
