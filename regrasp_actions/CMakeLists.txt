@@ -10,11 +10,17 @@ generate_messages(DEPENDENCIES actionlib_msgs geometry_msgs)
 
 catkin_package(CATKIN_DEPENDS actionlib_msgs geometry_msgs message_runtime)
 
-catkin_install_python(PROGRAMS scripts/policy_benchmark DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+catkin_install_python(PROGRAMS scripts/policy_benchmark scripts/regrasp_server
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
   # Names, types, order, constants and md5sums of our interfaces and of the external drivers' (INTERFACES.md).
   catkin_add_nosetests(test/test_interfaces.py)
   # The ROS-free policy, UR5e kinematics and grasp geometry.
   catkin_add_nosetests(test/unit)
+  # The server against tactile_sim's fake UR5e and WSG50 and a scripted rotation detector (test/scripted_world.py).
+  find_package(rostest REQUIRED)
+  add_rostest(test/regrasp_stable.test)
+  add_rostest(test/regrasp_unstable.test)
+  add_rostest(test/regrasp_faults.test)
 endif()

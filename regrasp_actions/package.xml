@@ -11,6 +11,14 @@
   <depend>actionlib_msgs</depend>
   <depend>geometry_msgs</depend>
   <exec_depend>message_runtime</exec_depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>actionlib</exec_depend>
+  <exec_depend>tf2_ros</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
   <exec_depend>control_msgs</exec_depend>
   <exec_depend>wsg_50_common</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
@@ -19,4 +27,6 @@
 
   <test_depend>rosunit</test_depend>
   <test_depend>python3-nose</test_depend>
+  <test_depend>rostest</test_depend>
+  <test_depend>tactile_sim</test_depend>
 </package>

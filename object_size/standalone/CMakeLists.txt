@@ -38,7 +38,7 @@ target_compile_definitions(object_size_benchmark PRIVATE OBJECT_SIZE_DATA_DIR="$
 if(GTest_FOUND)
   enable_testing()
   # The project's shared gtest main.
-  add_executable(object_size_test ${PKG_DIR}/test/test_estimator.cpp ${PKG_DIR}/../rotation_detector/test/gtest_main.cpp)
+  add_executable(object_size_test ${PKG_DIR}/test/test_estimator.cpp ${PKG_DIR}/test/gtest_main.cpp)
   target_link_libraries(object_size_test object_size_core GTest::gtest)
   add_test(NAME object_size_test COMMAND object_size_test)
 endif()

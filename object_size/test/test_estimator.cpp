@@ -47,6 +47,8 @@ struct TabletopScene
     camera.pose = syn::lookAt(Eigen::Vector3f(0.2f, -0.45f, 0.7f), Eigen::Vector3f(0.f, 0.f, 0.f));
     // The table's up in the camera frame, as a calibrated setup would give it.
     params.up = camera.pose.linear().transpose() * Eigen::Vector3f::UnitZ();
+    // The renderer keeps every pixel up to the outline: no invalidated edge pixels to make up for.
+    params.edge_pixels = 0.f;
   }
   /// An overhead camera 75 deg above the table's far edge.
   void steepCamera()
@@ -103,6 +105,51 @@ TEST(ObjectSizeEstimator, BoxOnTiltedTableKnownAnswer)
   EXPECT_GT(r.num_points, 1000u);
   EXPECT_EQ(r.object_indices.size(), r.num_points);
   EXPECT_GT(r.table_indices.size(), 100000u);
+}
+
+// A depth camera drops the pixels on both sides of a depth jump; the estimator gives them back (edge_pixels = 1).
+TEST(ObjectSizeEstimator, InvalidatedOutlinePixelsAreMadeUpFor)
+{
+  TabletopScene s;
+  s.steepCamera();
+  syn::Box box;
+  box.size = Eigen::Vector3f(0.20f, 0.06f, 0.05f);
+  box.pose = s.onTable(0.f, 0.f, 0.025f, 20.f * kDeg);
+  s.scene.boxes.push_back(box);
+  Cloud::Ptr cloud = s.render(0.001f, 0.f);
+  // Invalidate both pixels of every 4-neighbour pair whose ranges differ by more than 1 cm, as the sensor does.
+  const int w = int(cloud->width), h = int(cloud->height);
+  std::vector<char> drop(cloud->size(), 0);
+  const auto range = [&](int i) { return cloud->points[i].getVector3fMap().norm(); };
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u)
+    {
+      const int i = v * w + u;
+      for (const int j : { u + 1 < w ? i + 1 : -1, v + 1 < h ? i + w : -1 })
+      {
+        if (j < 0)
+          continue;
+        const float a = range(i), b = range(j);
+        if (std::isfinite(a) && std::isfinite(b) && std::abs(a - b) > 0.01f)
+          drop[i] = drop[j] = 1;
+      }
+    }
+  for (size_t i = 0; i < cloud->size(); ++i)
+    if (drop[i])
+      cloud->points[i].x = cloud->points[i].y = cloud->points[i].z = std::numeric_limits<float>::quiet_NaN();
+
+  Params p = s.params;
+  p.edge_pixels = 1.f;
+  const Result r = ObjectSizeEstimator(p).estimate(cloud);
+  ASSERT_EQ(r.status, Status::kOk) << r.message;
+  EXPECT_GT(r.pixel_footprint, 0.0005f);
+  EXPECT_NEAR(r.edge_correction, 2.f * r.pixel_footprint, 1e-6f);
+  EXPECT_NEAR(r.length, 0.20f, 0.003f);
+  EXPECT_NEAR(r.width, 0.06f, 0.003f);
+  p.edge_pixels = 0.f;
+  const Result uncorrected = ObjectSizeEstimator(p).estimate(cloud);
+  ASSERT_EQ(uncorrected.status, Status::kOk) << uncorrected.message;
+  EXPECT_LT(uncorrected.length, r.length - 0.001f) << "the outline pixels are lost without the correction";
 }
 
 TEST(ObjectSizeEstimator, PoseAxesAreRightHandedWithDocumentedSign)

@@ -66,6 +66,9 @@ struct Params
   /// true: ignore `up` and orient the normal towards the sensor origin (cloud->sensor_origin_); no tilt check, so
   /// a wall facing the camera is taken for a table.
   bool auto_up = false;
+  /// A horizontal plane above the largest one (which is then the floor) is the table when it has at least this
+  /// share of the largest plane's (downsampled) inliers, [0, 1]; 0 = always the largest. A box top is far smaller.
+  float higher_plane_ratio = 0.2f;
 
   float min_height = 0.01f;    ///< object points lie more than this above the plane, [0, max_height)
   float max_height = 0.5f;     ///< ... and at most this above it
@@ -90,6 +93,12 @@ struct Params
   /// true: measure with every raw point of the cluster's voxels (more points at the percentiles); false: with
   /// the voxel centroids.
   bool full_resolution = true;
+
+  /// Organised clouds: pixels invalidated at each end of the object's outline (depth cameras, the Azure Kinect's
+  /// and tactile_sim's included, drop the pixels on both sides of a depth jump); length and width get
+  /// 2 x edge_pixels pixel footprints back. 0 = no correction (a cloud that keeps every pixel), at most 10.
+  /// Unorganised clouds are never corrected.
+  float edge_pixels = 1.0f;
 
   Method method = Method::kExtent;
   float extent_low = 0.01f;   ///< kExtent: low percentile as a fraction, [0, 0.5)
@@ -136,6 +145,9 @@ struct Result
   uint32_t num_clusters = 0;        ///< clusters between min_cluster_size and max_cluster_size
   bool at_workspace_edge = false;
   bool at_image_border = false;
+  float pixel_footprint = 0.f;  ///< m between adjacent object pixels (organised clouds), 0 if not measured
+  float edge_correction =
+      0.f;  ///< m added to length and width for the pixels lost at the outline (Params::edge_pixels)
 
   bool hasObject() const { return status == Status::kOk || status == Status::kObjectAtEdge; }
 };

@@ -543,6 +543,10 @@ std::string Params::validate() const
     return bad("up must be a finite non-zero vector (or set auto_up)");
   if (!(max_tilt > 0.f && max_tilt <= float(M_PI / 2 + 1e-6)))
     return bad("max_tilt must be in (0, pi/2] rad");
+  if (!(edge_pixels <= 10.f))
+    return bad("edge_pixels must be <= 10 px (0 or negative = no correction)");
+  if (!(higher_plane_ratio >= 0.f && higher_plane_ratio <= 1.f))
+    return bad("higher_plane_ratio must be in [0, 1]");
   if (!(min_height >= 0.f && min_height < max_height))
     return bad("min_height must be in [0, max_height)");
   if (!std::isfinite(max_height))
@@ -702,7 +706,8 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
   centroids->swap(vox.centroids);
   const size_t num_voxels = centroids->size();
 
-  // 3. The table: the largest plane within max_tilt of up; tilted planes (walls) are removed and RANSAC rerun.
+  // 3. The table: the largest plane within max_tilt of up; tilted planes (walls) are removed and RANSAC rerun; a
+  //    horizontal plane above it with at least higher_plane_ratio of its inliers is the table instead (the floor).
   std::vector<int> remaining(num_voxels);
   for (size_t i = 0; i < num_voxels; ++i)
     remaining[i] = static_cast<int>(i);
@@ -733,7 +738,8 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
     model->selectWithinDistance(coeffs, P.plane_distance, inliers);
     if (inliers.size() < min_inliers)
     {
-      best_rejected_size = std::max(best_rejected_size, inliers.size());
+      if (plane_inliers.empty())
+        best_rejected_size = std::max(best_rejected_size, inliers.size());
       break;
     }
     Eigen::Vector4f c = coeffs.head<4>();
@@ -761,10 +767,31 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
         continue;
       }
     }
+    if (!plane_inliers.empty())
+    {
+      // Looking for a table above the floor: a horizontal plane higher up (along the normal) with enough inliers
+      // replaces the one found; anything else ends the search.
+      const float lift = -(c[3]) - -(plane[3]);
+      if (tilt <= P.max_tilt && lift > 3.f * P.plane_distance &&
+          float(inliers.size()) >= P.higher_plane_ratio * float(plane_inliers.size()))
+      {
+        plane = c;
+        r.plane_tilt = tilt;
+        plane_inliers = std::move(inliers);
+      }
+      break;
+    }
     plane = c;
     r.plane_tilt = tilt;
-    plane_inliers = std::move(inliers);
-    break;
+    plane_inliers = inliers;
+    if (P.higher_plane_ratio <= 0.f)
+      break;
+    // The largest horizontal plane may be the floor around the table: remove it and look once more.
+    std::vector<char> is_inlier(num_voxels, 0);
+    for (int i : inliers)
+      is_inlier[i] = 1;
+    remaining.erase(std::remove_if(remaining.begin(), remaining.end(), [&](int i) { return is_inlier[i]; }),
+                    remaining.end());
   }
   if (plane_inliers.empty())
   {
@@ -901,6 +928,43 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
 
   if (!measurePoints(cloud, object, plane, P, r, r.object_indices))
     return r;
+
+  // 7b. Depth cameras invalidate the pixels on both sides of a depth jump: the object comes out edge_pixels short
+  //     at each end of its length and width (the extent's extrapolated ends already make up for pixel-centre
+  //     sampling). The pixel's footprint is the median distance between adjacent object pixels.
+  if (organised && P.edge_pixels > 0.f && !r.object_indices.empty())
+  {
+    std::vector<char> mine(cloud.size(), 0);
+    for (int i : r.object_indices)
+      mine[i] = 1;
+    // Only steps along surfaces facing up (top faces): a side face seen obliquely has longer steps.
+    std::vector<float> steps;
+    const int w = int(cloud.width);
+    const Eigen::Vector3f up_n = plane.head<3>();
+    const auto add = [&](const Eigen::Vector3f& a, const Eigen::Vector3f& b)
+    {
+      const Eigen::Vector3f step = b - a;
+      const float len = step.norm();
+      if (len > 0.f && std::abs(step.dot(up_n)) < 0.3f * len)
+        steps.push_back(len);
+    };
+    for (int i : r.object_indices)
+    {
+      const Eigen::Vector3f p = cloud[i].getVector3fMap();
+      if ((i % w) + 1 < w && mine[i + 1])
+        add(p, cloud[i + 1].getVector3fMap());
+      if (i + w < int(cloud.size()) && mine[i + w])
+        add(p, cloud[i + w].getVector3fMap());
+    }
+    if (steps.size() >= 10)
+    {
+      std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+      r.pixel_footprint = steps[steps.size() / 2];
+      r.edge_correction = 2.f * P.edge_pixels * r.pixel_footprint;
+      r.length += r.edge_correction;
+      r.width += r.edge_correction;
+    }
+  }
 
   // 8. Cut-off objects: near a finite face of the workspace box, or the image border.
   for (int i : r.object_indices)

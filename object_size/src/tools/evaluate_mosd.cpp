@@ -178,7 +178,12 @@ int main(int argc, char** argv)
       row.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       const Result table_fit = est.estimate(table);
       if (table_fit.has_plane)
+      {
         row.ref = est.measure(labelled, table_fit.plane);
+        // The labelled points lose the same outline pixels: the same correction (Params::edge_pixels) on both.
+        row.ref.length += row.est.edge_correction;
+        row.ref.width += row.est.edge_correction;
+      }
       else
         row.ref = table_fit;
       int inter = 0;

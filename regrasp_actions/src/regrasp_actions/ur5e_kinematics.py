@@ -353,3 +353,54 @@ class Ur5eKinematics(object):
             path.append(q)
             previous = q
         return path
+
+
+URDF_JOINTS = ('shoulder', 'upper_arm', 'forearm', 'wrist_1', 'wrist_2', 'wrist_3')
+
+
+def _rpy_matrix(roll, pitch, yaw):
+    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw),
+                              math.sin(yaw))
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def dh_from_joint_origins(kinematics, tolerance=1e-6):
+    """DH dict (d, a, alpha, theta) from ur_description's `default_kinematics.yaml` / ur_calibration format.
+
+    ``kinematics``: the dict under the file's `kinematics:` key, with `shoulder`, `upper_arm`, `forearm`,
+    `wrist_1`, `wrist_2`, `wrist_3`, each {x, y, z, roll, pitch, yaw} (the joint origin in the previous link,
+    URDF rpy), and an ignored `hash`. ur_description builds joint i's origin as
+    Trans_x(a_{i-1}) Rot_x(alpha_{i-1}) Trans_z(d_i) Rot_z(theta_i), so the chain is the DH chain regrouped;
+    this inverts that. Raises ValueError when a key is missing or an origin does not have that form (within
+    ``tolerance``), or the shoulder origin has an x offset or x rotation (no a_0 / alpha_0 in this chain).
+    """
+    d, a, alpha, theta = [0.0] * 6, [0.0] * 6, [0.0] * 6, [0.0] * 6
+    for i, name in enumerate(URDF_JOINTS):
+        joint = kinematics.get(name) if isinstance(kinematics, dict) else None
+        if not isinstance(joint, dict):
+            raise ValueError('kinematics has no joint %r (expected %s)' % (name, ', '.join(URDF_JOINTS)))
+        try:
+            x, y, z, roll, pitch, yaw = [float(joint[k]) for k in ('x', 'y', 'z', 'roll', 'pitch', 'yaw')]
+        except (KeyError, TypeError, ValueError):
+            raise ValueError('kinematics/%s needs numbers x, y, z, roll, pitch, yaw, got %r' % (name, joint))
+        r = _rpy_matrix(roll, pitch, yaw)
+        al = math.atan2(-r[1, 2], r[2, 2])
+        th = math.atan2(-r[0, 1], r[0, 0])
+        dd = -math.sin(al) * y + math.cos(al) * z
+        rebuilt = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(al), -math.sin(al)],
+                            [0.0, math.sin(al), math.cos(al)]]).dot(
+            np.array([[math.cos(th), -math.sin(th), 0.0], [math.sin(th), math.cos(th), 0.0], [0.0, 0.0, 1.0]]))
+        t_rebuilt = np.array([x, -math.sin(al) * dd, math.cos(al) * dd])
+        if (np.max(np.abs(rebuilt - r)) > tolerance
+                or np.max(np.abs(t_rebuilt - np.array([x, y, z]))) > tolerance):
+            raise ValueError('kinematics/%s is not of the form Trans_x(a) Rot_x(alpha) Trans_z(d) Rot_z(theta): the '
+                             'analytic IK cannot use it' % name)
+        if i == 0:
+            if abs(x) > tolerance or abs(al) > tolerance:
+                raise ValueError('kinematics/shoulder has an x offset or x rotation; not supported by this chain')
+        else:
+            a[i - 1], alpha[i - 1] = x, al
+        d[i], theta[i] = dd, th
+    return {'d': d, 'a': a, 'alpha': alpha, 'theta': theta}

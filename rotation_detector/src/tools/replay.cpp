@@ -59,22 +59,22 @@ bool setField(rotation_detector::DetectorConfig& c, const std::string& assignmen
   }
   const double rad = v * M_PI / 180.0;
   const std::map<std::string, std::function<void()>> setters = {
-      {"rotation_threshold_deg", [&] { c.rotation_threshold = rad; }},
-      {"contact_threshold", [&] { c.contact_threshold = v; }},
-      {"contact_min_area", [&] { c.contact_min_area = v; }},
-      {"soft_stable_frames", [&] { c.soft_stable_frames = static_cast<int>(v); }},
-      {"hard_stable_frames", [&] { c.hard_stable_frames = static_cast<int>(v); }},
-      {"stable_motion", [&] { c.stable_motion = v; }},
-      {"onset_angle_deg", [&] { c.onset_angle = rad; }},
-      {"onset_translation", [&] { c.onset_translation = v; }},
-      {"onset_frames", [&] { c.onset_frames = static_cast<int>(v); }},
-      {"min_contact_markers", [&] { c.min_contact_markers = static_cast<int>(v); }},
-      {"contour_onset_angle_deg", [&] { c.contour_onset_angle = rad; }},
-      {"slip_margin_deg", [&] { c.slip_margin = rad; }},
-      {"slip_check_angle_deg", [&] { c.slip_check_angle = rad; }},
-      {"min_imprint_quality", [&] { c.min_imprint_quality = v; }},
-      {"stick_depth", [&] { c.stick_depth = v; }},
-      {"outlier", [&] { c.outlier = v; }},
+    { "rotation_threshold_deg", [&] { c.rotation_threshold = rad; } },
+    { "contact_threshold", [&] { c.contact_threshold = v; } },
+    { "contact_min_area", [&] { c.contact_min_area = v; } },
+    { "soft_stable_frames", [&] { c.soft_stable_frames = static_cast<int>(v); } },
+    { "hard_stable_frames", [&] { c.hard_stable_frames = static_cast<int>(v); } },
+    { "stable_motion", [&] { c.stable_motion = v; } },
+    { "onset_angle_deg", [&] { c.onset_angle = rad; } },
+    { "onset_translation", [&] { c.onset_translation = v; } },
+    { "onset_frames", [&] { c.onset_frames = static_cast<int>(v); } },
+    { "min_contact_markers", [&] { c.min_contact_markers = static_cast<int>(v); } },
+    { "contour_onset_angle_deg", [&] { c.contour_onset_angle = rad; } },
+    { "slip_margin_deg", [&] { c.slip_margin = rad; } },
+    { "slip_check_angle_deg", [&] { c.slip_check_angle = rad; } },
+    { "min_imprint_quality", [&] { c.min_imprint_quality = v; } },
+    { "stick_depth", [&] { c.stick_depth = v; } },
+    { "outlier", [&] { c.outlier = v; } },
   };
   const auto it = setters.find(name);
   if (it == setters.end())

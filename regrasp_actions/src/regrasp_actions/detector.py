@@ -1,0 +1,66 @@
+"""The rotation detector as the regrasp episode sees it: `rotation_state` frames and the `~reset` service.
+
+Interface: ``reset()``, ``wait_frame(after_seq, timeout)`` -> `episode.Frame` or None, ``latest()``, and
+``missing()`` for the server's start-up check (ready when `rotation_state` publishes or the reset service
+answers). Threading: the subscriber callback runs in a rospy thread and wakes the goal thread through a
+condition variable, so a frame is acted on as soon as it arrives (no polling delay); frames are handed out in order.
+"""
+import collections
+import threading
+
+import rospy
+from rotation_detector.msg import RotationState
+from std_srvs.srv import Trigger
+
+from regrasp_actions.episode import DetectorError, Frame
+
+
+class RotationMonitor(object):
+
+    def __init__(self, topic='rotation_state', reset_service='rotation_detector/reset', reset_timeout=2.0):
+        self.topic = rospy.resolve_name(topic)
+        self.reset_name = rospy.resolve_name(reset_service)
+        self.reset_timeout = reset_timeout
+        self._cond = threading.Condition()
+        self._latest = None
+        self._recent = collections.deque(maxlen=100)
+        self._seq = 0
+        self._reset = rospy.ServiceProxy(self.reset_name, Trigger)
+        rospy.Subscriber(self.topic, RotationState, self._on_state, queue_size=50)
+
+    def _on_state(self, msg):
+        with self._cond:
+            self._seq += 1
+            self._latest = Frame(self._seq, rospy.get_time(), int(msg.state), bool(msg.unstable), float(msg.angle))
+            self._recent.append(self._latest)
+            self._cond.notify_all()
+
+    def missing(self):
+        if self._latest is not None:
+            return []
+        try:
+            rospy.wait_for_service(self.reset_name, timeout=0.05)
+            return []
+        except rospy.ROSException:
+            return ['rotation detector (no message on %s, no service %s)' % (self.topic, self.reset_name)]
+
+    def reset(self):
+        try:
+            rospy.wait_for_service(self.reset_name, timeout=self.reset_timeout)
+            response = self._reset()
+        except (rospy.ROSException, rospy.ServiceException) as error:
+            raise DetectorError('detector reset %s failed: %s' % (self.reset_name, error))
+        if not response.success:
+            raise DetectorError('detector reset %s refused: %s' % (self.reset_name, response.message))
+
+    def latest(self):
+        with self._cond:
+            return self._latest
+
+    def wait_frame(self, after_seq, timeout):
+        with self._cond:
+            if not self._cond.wait_for(lambda: self._latest is not None and self._latest.seq > after_seq,
+                                       timeout=max(0.0, timeout)):
+                return None
+            # The oldest frame not seen yet, so that none is skipped when the goal thread was busy.
+            return next(f for f in self._recent if f.seq > after_seq)

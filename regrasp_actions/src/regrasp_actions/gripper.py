@@ -1,0 +1,125 @@
+"""Gripper adapters for the regrasp episode. Another gripper is one more class with the same methods.
+
+Interface (what `regrasp_actions.episode` calls; widths in mm): ``open(width)``, ``release(width)``,
+``grasp(force)`` -> (holding, text), ``is_holding()``, ``ack()``, ``stop()``, and ``missing()`` (what is
+not ready yet) for the server's start-up check. Errors raise `GripperError` with the driver's code.
+
+`Wsg50Gripper` uses the services of nalt's wsg_50_driver (polling mode: a motion call blocks until the motion
+ends): `move`, `grasp`, `release` (wsg_50_common/Move, mm and mm/s), `set_force` (Conf, N), `ack`, `stop`
+(std_srvs/Empty), and its `status` topic. A grasp is judged from the reported width and force (the driver
+answers error 0 also when the fingers closed on nothing), not from the service's error code alone.
+"""
+import threading
+
+import rospy
+from std_srvs.srv import Empty
+from wsg_50_common.msg import Status
+from wsg_50_common.srv import Conf, Move
+
+from regrasp_actions.episode import GripperError
+
+# Weiss GCL status_t codes the driver passes through (WSG command set reference); 255 is wsg_50_driver's own
+# answer to an out-of-range width.
+_GCL = ('E_SUCCESS E_NOT_AVAILABLE E_NO_SENSOR E_NOT_INITIALIZED E_ALREADY_RUNNING E_FEATURE_NOT_SUPPORTED '
+        'E_INCONSISTENT_DATA E_TIMEOUT E_READ_ERROR E_WRITE_ERROR E_INSUFFICIENT_RESOURCES E_CHECKSUM_ERROR '
+        'E_NO_PARAM_EXPECTED E_NOT_ENOUGH_PARAMS E_CMD_UNKNOWN E_CMD_FORMAT_ERROR E_ACCESS_DENIED E_ALREADY_OPEN '
+        'E_CMD_FAILED E_CMD_ABORTED E_INVALID_HANDLE E_NOT_FOUND E_NOT_OPEN E_IO_ERROR E_INVALID_PARAMETER '
+        'E_INDEX_OUT_OF_BOUNDS E_CMD_PENDING E_OVERRUN E_RANGE_ERROR E_AXIS_BLOCKED E_FILE_EXISTS').split()
+ERROR_NAMES = dict(enumerate(_GCL))
+ERROR_NAMES[255] = 'out of range'
+
+
+class Wsg50Gripper(object):
+    """WSG50 through wsg_50_driver's services; ``namespace`` is the driver node's name."""
+
+    def __init__(self, namespace='/wsg_50_driver', speed=100.0, grasp_speed=50.0, grasp_width=0.0,
+                 min_force=1.0, min_part_width=2.0, call_timeout=10.0, status_timeout=1.0):
+        self.ns = rospy.resolve_name(namespace).rstrip('/')
+        self.speed = speed
+        self.grasp_speed = grasp_speed
+        self.grasp_width = grasp_width
+        self.min_force = min_force
+        self.min_part_width = min_part_width
+        self.call_timeout = call_timeout
+        self.status_timeout = status_timeout
+        self._cond = threading.Condition()
+        self._status = None
+        self._status_count = 0
+        self.names = {name: '%s/%s' % (self.ns, name) for name in ('move', 'grasp', 'release', 'set_force', 'ack',
+                                                                   'stop')}
+        self.status_topic = '%s/status' % self.ns
+        types = {'move': Move, 'grasp': Move, 'release': Move, 'set_force': Conf, 'ack': Empty, 'stop': Empty}
+        self.proxies = {name: rospy.ServiceProxy(self.names[name], types[name]) for name in self.names}
+        rospy.Subscriber(self.status_topic, Status, self._on_status, queue_size=10)
+
+    def _on_status(self, msg):
+        with self._cond:
+            self._status = msg
+            self._status_count += 1
+            self._cond.notify_all()
+
+    def missing(self):
+        out = []
+        for name in ('move', 'grasp', 'release', 'set_force', 'ack', 'stop'):
+            try:
+                rospy.wait_for_service(self.names[name], timeout=0.05)
+            except rospy.ROSException:
+                out.append('gripper service %s' % self.names[name])
+        if self._status is None:
+            out.append('gripper status on %s' % self.status_topic)
+        return out
+
+    def _call(self, name, *args):
+        try:
+            rospy.wait_for_service(self.names[name], timeout=self.call_timeout)
+            response = self.proxies[name](*args)
+        except rospy.ROSException as error:
+            raise GripperError('%s is not available: %s' % (self.names[name], error))
+        except rospy.ServiceException as error:
+            # The driver returns false on a rejected command (its code is in its log and the text, if any).
+            raise GripperError('%s%s failed: %s' % (self.names[name], _args(args), error))
+        code = getattr(response, 'error', 0)
+        if code != 0:
+            raise GripperError('%s%s answered error %d (%s)' % (self.names[name], _args(args), code,
+                                                                ERROR_NAMES.get(code, 'unknown')))
+        return response
+
+    def _fresh_status(self):
+        """The first status message received after now (the motion call has returned), or the latest one."""
+        with self._cond:
+            count = self._status_count
+            self._cond.wait_for(lambda: self._status_count > count, timeout=self.status_timeout)
+            if self._status is None:
+                raise GripperError('no gripper status on %s' % self.status_topic)
+            return self._status
+
+    def open(self, width):
+        self._call('move', float(width), float(self.speed))
+
+    def release(self, width):
+        self._call('release', float(width), float(self.speed))
+
+    def grasp(self, force):
+        self._call('set_force', float(force))
+        self._call('grasp', float(self.grasp_width), float(self.grasp_speed))
+        status = self._fresh_status()
+        text = 'width %.1f mm, force %.1f N, status %r' % (status.width, status.force, status.status)
+        return self._holds(status), text
+
+    def _holds(self, status):
+        return status.force >= self.min_force and status.width >= self.grasp_width + self.min_part_width
+
+    def is_holding(self):
+        with self._cond:
+            status = self._status
+        return status is not None and self._holds(status)
+
+    def ack(self):
+        self._call('ack')
+
+    def stop(self):
+        self._call('stop')
+
+
+def _args(args):
+    return '(%s)' % ', '.join('%.1f' % a for a in args) if args else ''

@@ -1,0 +1,469 @@
+"""The attempt / episode logic with a fake clock, arm, gripper and detector: every path, no ROS, fast."""
+import math
+import os
+import sys
+import unittest
+
+try:
+    import regrasp_actions.episode  # noqa: F401  (installed, or on the path already)
+except ImportError:
+    _SRC = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'src')
+    sys.path.insert(0, _SRC)
+    if hasattr(sys.modules.get('regrasp_actions'), '__path__'):
+        sys.modules['regrasp_actions'].__path__.append(os.path.join(_SRC, 'regrasp_actions'))
+
+import numpy as np
+
+from regrasp_actions import episode as ep
+from regrasp_actions import geometry
+
+FRAME = 0.04          # s, 25 fps
+CENTRE = (0.49, 0.13, 0.3379)
+TCP = 0.15
+
+
+class FakeClock(object):
+    def __init__(self):
+        self.t = 100.0
+
+    def now(self):
+        return self.t
+
+    def sleep(self, dt):
+        self.t += dt
+
+
+class FakeMotion(object):
+    def __init__(self, arm, start, goal, speed, abort_at):
+        self.arm, self.start, self.goal = arm, start.copy(), goal.copy()
+        self.t0 = arm.clock.t
+        distance = float(np.linalg.norm(goal[:3, 3] - start[:3, 3]))
+        self.duration = max(0.05, distance / speed)
+        self.abort_at = abort_at
+        self.result = None
+
+    def pose_at(self, t):
+        f = min(1.0, max(0.0, (t - self.t0) / self.duration))
+        if self.abort_at is not None:
+            f = min(f, self.abort_at)
+        pose = self.goal.copy()
+        pose[:3, 3] = self.start[:3, 3] + f * (self.goal[:3, 3] - self.start[:3, 3])
+        return pose, f
+
+    def poll(self):
+        self.arm.update()
+        return self.result
+
+
+class FakeArm(object):
+    """Moves tool0 along straight lines in time; can abort a motion halfway or refuse to move."""
+
+    def __init__(self, clock):
+        self.clock = clock
+        self.pose = np.eye(4)
+        self.pose[:3, :3] = np.diag([1.0, -1.0, -1.0])
+        self.pose[:3, 3] = (0.49, 0.13, 0.49)
+        self.motion = None
+        self.abort_next = False      # the next motion aborts halfway
+        self.refuse_after = None     # motions after this many raise ArmError
+        self.motions = 0
+        self.stops = []              # (time, tcp z) at each stop while moving
+
+    def update(self):
+        m = self.motion
+        if m is None:
+            return
+        pose, f = m.pose_at(self.clock.t)
+        self.pose = pose
+        if m.abort_at is not None and f >= m.abort_at:
+            m.result = 'PATH_TOLERANCE_VIOLATED (fake)'
+            self.motion = None
+        elif f >= 1.0:
+            m.result = ''
+            self.motion = None
+
+    def current_pose(self):
+        self.update()
+        return self.pose.copy()
+
+    def move_line(self, pose, speed):
+        self.update()
+        self.motions += 1
+        if self.refuse_after is not None and self.motions > self.refuse_after:
+            raise ep.ArmError('fake arm refuses to move')
+        abort_at = None
+        if self.abort_next:
+            self.abort_next, abort_at = False, 0.5
+        self.motion = FakeMotion(self, self.pose, np.asarray(pose), speed, abort_at)
+        return self.motion
+
+    def stop(self):
+        self.update()
+        if self.motion is not None:
+            self.stops.append((self.clock.t, self.tcp_z()))
+            self.motion.result = 'stopped'
+            self.motion = None
+
+    def tcp_z(self):
+        return float(geometry.tcp_position(self.pose, TCP)[2])
+
+
+class FakeGripper(object):
+    def __init__(self, clock, arm):
+        self.clock, self.arm = clock, arm
+        self.width = 100.0
+        self.holding = False
+        self.fail_next = None        # name of the next call that fails
+        self.nothing = False         # nothing between the fingers
+        self.release_z = []          # tcp z whenever a held object is released
+        self.holding_since = None
+
+    def _call(self, name, duration=0.3):
+        self.clock.t += duration
+        if self.fail_next == name:
+            self.fail_next = None
+            raise ep.GripperError('wsg_50_driver %s failed: error 18 (E_CMD_FAILED)' % name)
+
+    def open(self, width):
+        self._call('move')
+        if self.holding:
+            self.release_z.append(self.arm.tcp_z())
+        self.holding, self.width = False, width
+
+    def release(self, width):
+        self._call('release')
+        if self.holding:
+            self.release_z.append(self.arm.tcp_z())
+        self.holding, self.width = False, width
+
+    def grasp(self, force):
+        self._call('grasp')
+        if self.nothing:
+            self.width = 0.0
+            return False, 'width 0.0 mm, force 0.0 N'
+        self.holding, self.width = True, 30.0
+        self.holding_since = self.clock.t
+        return True, 'width 30.0 mm, force %.1f N' % force
+
+    def is_holding(self):
+        return self.holding
+
+    def ack(self):
+        pass
+
+    def stop(self):
+        pass
+
+
+class FakeDetector(object):
+    """Frames at 25 Hz from a scripted world: the angle is slope * (cog - s) * sign once lifted N frames."""
+
+    def __init__(self, clock, arm, gripper, cog=0.0, slope=2.5, onset_frames=5, sensor_sign=1, blackout_at=None,
+                 never_stable=False):
+        self.clock, self.arm, self.gripper = clock, arm, gripper
+        self.cog, self.slope, self.onset_frames, self.sensor_sign = cog, slope, onset_frames, sensor_sign
+        self.blackout_at = blackout_at     # lift (m) from which no frames come
+        self.never_stable = never_stable
+        self.seq = 0
+        self.last_time = clock.t
+        self.frames = []
+        self.resets = 0
+        self.contact_z = None
+        self.lift_frames = 0
+
+    def reset(self):
+        self.resets += 1
+        self.lift_frames = 0
+        self.contact_z = None
+
+    def latest(self):
+        return self.frames[-1] if self.frames else None
+
+    def _make(self, t):
+        self.arm.clock.t = t
+        self.arm.update()
+        self.seq += 1
+        state, angle = ep.NO_CONTACT, 0.0
+        if self.gripper.holding:
+            if self.contact_z is None:
+                self.contact_z = self.arm.tcp_z()
+            contact_frames = (t - self.gripper.holding_since) / FRAME
+            state = ep.CONTACT if contact_frames < 3 or self.never_stable else ep.STABLE
+            if self.arm.tcp_z() - self.contact_z > 0.001:
+                self.lift_frames += 1
+            if self.lift_frames >= self.onset_frames:
+                s = geometry.grasp_offset_of(self.arm.pose, CENTRE, (0, 0, 0, 1), TCP)
+                angle = self.sensor_sign * self.slope * (self.cog - s)
+                if abs(angle) > 0.005:
+                    state = ep.ROTATING
+        else:
+            self.contact_z = None
+            self.lift_frames = 0
+        frame = ep.Frame(self.seq, t, state, state == ep.ROTATING and abs(angle) >= math.radians(5), angle)
+        self.frames.append(frame)
+        return frame
+
+    def _blacked_out(self):
+        return (self.blackout_at is not None and self.contact_z is not None
+                and self.arm.tcp_z() - self.contact_z >= self.blackout_at)
+
+    def wait_frame(self, after, timeout):
+        if self.frames and self.frames[-1].seq > after:
+            return self.frames[-1]
+        t_next = self.last_time + FRAME
+        if t_next < self.clock.t:
+            t_next = self.clock.t
+        if t_next <= self.clock.t + timeout + 1e-12:
+            self.last_time = t_next
+            self.clock.t = t_next
+            self.arm.update()
+            if self._blacked_out():
+                return None
+            return self._make(t_next)
+        self.clock.t += timeout
+        return None
+
+
+def settings(**kw):
+    base = dict(first_hold=3.0, final_hold=5.0)
+    base.update(kw)
+    return ep.Settings(**base)
+
+
+class Rig(object):
+    def __init__(self, sign=1, preempt_phase=None, preempt_after_frames=0, **detector):
+        self.clock = FakeClock()
+        self.arm = FakeArm(self.clock)
+        self.gripper = FakeGripper(self.clock, self.arm)
+        self.detector = FakeDetector(self.clock, self.arm, self.gripper, sensor_sign=sign, **detector)
+        self.feedback = []
+        self.logs = []
+        self.preempt_phase = preempt_phase
+        self.preempt_after_frames = preempt_after_frames
+        self.sign = sign
+
+    def preempt(self):
+        if self.preempt_phase is None:
+            return False
+        count = sum(1 for f in self.feedback if f.phase == self.preempt_phase)
+        return count > self.preempt_after_frames
+
+    def run(self, s=None, length=0.25, max_attempts=5, direction_sign=None):
+        s = s or settings()
+        e = ep.RegraspEpisode(s, self.arm, self.gripper, self.detector, self.clock, self.preempt,
+                              self.feedback.append, lambda level, text: self.logs.append((level, text)))
+        sign = direction_sign or (lambda grasp, axis: self.sign)
+        target = ep.Target(CENTRE, (0.0, 0.0, 0.0, 1.0), length, math.radians(5.0), max_attempts, sign)
+        self.start = self.clock.t
+        return e.run(target)
+
+    def grasp_z(self):
+        return CENTRE[2]
+
+    def phases(self):
+        out = []
+        for f in self.feedback:
+            if not out or out[-1] != f.phase:
+                out.append(f.phase)
+        return out
+
+
+class SettingsTest(unittest.TestCase):
+
+    def test_defaults_are_valid_and_bad_values_named(self):
+        ep.Settings().validate()
+        for kw, name in ((dict(lift_speed=0.0), 'lift_speed'), (dict(policy='magic'), 'policy'),
+                         (dict(max_attempts=0), 'max_attempts'), (dict(open_width=200.0), 'open_width'),
+                         (dict(first_hold=-1.0), 'first_hold')):
+            with self.assertRaises(ValueError) as ctx:
+                ep.Settings(**kw).validate()
+            self.assertIn(name, str(ctx.exception))
+
+
+class EpisodeTest(unittest.TestCase):
+
+    def test_stable_grasp_succeeds_in_one_attempt_and_keeps_holding(self):
+        rig = Rig(cog=0.0)
+        out = rig.run()
+        self.assertEqual(out.status, ep.SUCCEEDED, out.message)
+        self.assertEqual(out.offsets, [0.0])
+        self.assertEqual(len(out.angles), 1)
+        self.assertTrue(rig.gripper.holding)
+        self.assertAlmostEqual(rig.arm.tcp_z(), rig.grasp_z() + 0.08, places=6)
+        self.assertEqual(rig.phases(), ['APPROACH', 'DESCEND', 'CLOSE', 'SETTLE', 'LIFT', 'HOLD', 'LIFT', 'HOLD'])
+        self.assertEqual(rig.detector.resets, 1)
+        # 3 s + 5 s of holds, lifts at 2 cm/s, approach and descent.
+        self.assertGreater(rig.clock.t - rig.start, 3.0 + 5.0 + 0.08 / 0.02)
+
+    def test_unstable_grasp_stops_within_a_frame_places_back_and_regrasps_towards_the_cog(self):
+        rig = Rig(cog=0.04)
+        out = rig.run()
+        self.assertEqual(out.status, ep.SUCCEEDED, out.message)
+        self.assertEqual(out.attempts, 2)
+        self.assertGreater(out.offsets[1], 0.01)
+        self.assertGreater(out.angles[0], math.radians(5.0))
+        first_unstable = next(f for f in rig.detector.frames if f.unstable)
+        stop_time, stop_z = rig.arm.stops[0]
+        self.assertLessEqual(stop_time - first_unstable.time, 1e-9)
+        # Placed back at the grasp height before letting go.
+        self.assertAlmostEqual(rig.gripper.release_z[0], rig.grasp_z(), places=6)
+        self.assertIn('PLACE', rig.phases())
+        self.assertEqual(rig.detector.resets, 2)
+
+    def test_sensor_facing_the_other_way_still_moves_towards_the_cog(self):
+        rig = Rig(cog=-0.04, sign=-1)
+        out = rig.run()
+        self.assertEqual(out.status, ep.SUCCEEDED, out.message)
+        self.assertLess(out.offsets[1], -0.01)
+        self.assertLess(out.angles[0], 0.0)   # axis-signed: the centre of gravity on the -axis side
+
+    def test_paper_policy_takes_its_04_L_step(self):
+        rig = Rig(cog=0.09, slope=2.5)
+        out = rig.run(settings(policy='paper'), max_attempts=2)
+        self.assertAlmostEqual(out.offsets[1], 0.4 * 0.25)
+
+    def test_max_attempts_ends_aborted_with_the_object_released(self):
+        rig = Rig(cog=0.08)
+        out = rig.run(max_attempts=1)
+        self.assertEqual(out.status, ep.ABORTED)
+        self.assertIn('max_attempts', out.message)
+        self.assertEqual(out.attempts, 1)
+        self.assertFalse(rig.gripper.holding)
+
+    def test_preempt_mid_lift_lowers_and_opens(self):
+        rig = Rig(cog=0.0, preempt_phase='LIFT', preempt_after_frames=10)
+        out = rig.run()
+        self.assertEqual(out.status, ep.PREEMPTED)
+        self.assertIn('LIFT', out.message)
+        self.assertFalse(rig.gripper.holding)
+        self.assertAlmostEqual(rig.gripper.release_z[-1], rig.grasp_z(), places=6)
+        self.assertEqual(out.attempts, 1)
+
+    def test_preempt_before_closing_opens_without_lowering(self):
+        rig = Rig(cog=0.0, preempt_phase='DESCEND')
+        out = rig.run()
+        self.assertEqual(out.status, ep.PREEMPTED)
+        self.assertFalse(rig.gripper.holding)
+        self.assertEqual(rig.gripper.release_z, [])
+
+    def test_failing_grasp_call_aborts_with_the_driver_code_and_opens(self):
+        rig = Rig(cog=0.0)
+        rig.gripper.fail_next = 'grasp'
+        out = rig.run()
+        self.assertEqual(out.status, ep.ABORTED)
+        self.assertIn('error 18', out.message)
+        self.assertIn('gripper open', out.message)
+        self.assertFalse(rig.gripper.holding)
+
+    def test_failing_open_after_a_fault_is_acknowledged_and_retried(self):
+        rig = Rig(cog=0.0)
+        rig.gripper.fail_next = 'grasp'
+        acks = []
+        rig.gripper.ack = lambda: (acks.append(1), setattr(rig.gripper, 'fail_next', None))
+        original = rig.gripper.release
+
+        def release_failing_once(width, state={'n': 0}):
+            state['n'] += 1
+            if state['n'] == 1:
+                raise ep.GripperError('release failed: error 18')
+            original(width)
+        rig.gripper.release = release_failing_once
+        out = rig.run()
+        self.assertEqual(out.status, ep.ABORTED)
+        self.assertEqual(len(acks), 1)
+        self.assertIn('gripper open', out.message)
+
+    def test_nothing_between_the_fingers_aborts(self):
+        rig = Rig(cog=0.0)
+        rig.gripper.nothing = True
+        out = rig.run()
+        self.assertEqual(out.status, ep.ABORTED)
+        self.assertIn('found nothing', out.message)
+
+    def test_arm_abort_mid_lift_lowers_the_object_and_opens(self):
+        rig = Rig(cog=0.0)
+        original = rig.arm.move_line
+
+        def move_line(pose, speed):
+            if rig.feedback and rig.feedback[-1].phase == 'LIFT':
+                rig.arm.abort_next = True
+            return original(pose, speed)
+        rig.arm.move_line = move_line
+        out = rig.run()
+        self.assertEqual(out.status, ep.ABORTED)
+        self.assertIn('PATH_TOLERANCE_VIOLATED', out.message)
+        self.assertIn('object lowered', out.message)
+        self.assertAlmostEqual(rig.gripper.release_z[-1], rig.grasp_z(), places=6)
+        self.assertFalse(rig.gripper.holding)
+
+    def test_arm_that_cannot_lower_keeps_holding(self):
+        rig = Rig(cog=0.0, blackout_at=0.01)
+        rig.arm.refuse_after = 3   # approach, descend, lift; the lowering is refused
+        out = rig.run()
+        self.assertEqual(out.status, ep.ABORTED)
+        self.assertIn('keeps holding', out.message)
+        self.assertTrue(rig.gripper.holding)
+
+    def test_blackout_while_up_aborts_lowers_and_opens(self):
+        rig = Rig(cog=0.0, blackout_at=0.01)
+        out = rig.run()
+        self.assertEqual(out.status, ep.ABORTED)
+        self.assertIn('blackout', out.message)
+        self.assertAlmostEqual(rig.gripper.release_z[-1], rig.grasp_z(), places=6)
+        stop_time, _ = rig.arm.stops[0]
+        last = rig.detector.frames[-1].time
+        self.assertLess(stop_time - last, 0.5 + 0.02)
+        self.assertGreaterEqual(stop_time - last, 0.5)
+
+    def test_no_stable_contact_times_out(self):
+        rig = Rig(cog=0.0, never_stable=True)
+        out = rig.run()
+        self.assertEqual(out.status, ep.ABORTED)
+        self.assertIn('no stable contact', out.message)
+        self.assertFalse(rig.gripper.holding)
+
+    def test_unknown_direction_aborts_before_moving(self):
+        rig = Rig(cog=0.0)
+
+        def no_sign(grasp, axis):
+            raise ValueError('no tf')
+        out = rig.run(direction_sign=no_sign)
+        self.assertEqual(out.status, ep.ABORTED)
+        self.assertIn('no tf', out.message)
+        self.assertEqual(rig.arm.motions, 0)
+        self.assertEqual(out.attempts, 0)
+
+    def test_holding_at_start_is_refused_without_motion(self):
+        rig = Rig(cog=0.0)
+        rig.gripper.holding = True
+        out = rig.run()
+        self.assertEqual(out.status, ep.ABORTED)
+        self.assertIn('holding something', out.message)
+        self.assertEqual(rig.arm.motions, 0)
+        self.assertTrue(rig.gripper.holding)
+
+    def test_exception_aborts_and_leaves_the_robot_safe(self):
+        rig = Rig(cog=0.0)
+        original = rig.arm.move_line
+
+        def move_line(pose, speed):
+            if rig.feedback and rig.feedback[-1].phase == 'LIFT':
+                raise RuntimeError('boom')
+            return original(pose, speed)
+        rig.arm.move_line = move_line
+        out = rig.run()
+        self.assertEqual(out.status, ep.ABORTED)
+        self.assertIn('internal error', out.message)
+        self.assertIn('boom', out.message)
+        self.assertFalse(rig.gripper.holding)
+
+    def test_feedback_every_frame_while_lifting(self):
+        rig = Rig(cog=0.0)
+        rig.run(settings(first_hold=1.0, final_hold=1.0))
+        lift_and_hold = [f for f in rig.feedback if f.phase in ('LIFT', 'HOLD')]
+        watched = [f for f in rig.detector.frames if f.state >= ep.STABLE]
+        self.assertGreater(len(lift_and_hold), 0.8 * len(watched))
+
+
+if __name__ == '__main__':
+    unittest.main()
