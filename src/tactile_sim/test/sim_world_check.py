@@ -245,14 +245,16 @@ class SimWorldTest(unittest.TestCase):
         self.assertGreater(truth['object_angle'], math.radians(2.0))
         self.assertAlmostEqual(truth['lift'], LIFT, delta=0.003)
         self.assertEqual(self.get('status').status, 'Holding')
-        # The turn is on the GelSight topic itself: the markers in the contact turned by the gel's angle.
+        # The turn is on the GelSight topic itself: the markers in the contact turned by the gel's angle, with the
+        # sign the GelSight's mount gives it (image_sign).
         held_image = self.get('image')
         center = np.array([held_image.width / 2.0, held_image.height / 2.0])
         seen, markers = marker_rotation(image_dots(settled_image), image_dots(held_image), center, 70.0)
         rospy.loginfo('GelSight markers turned by %.2f deg over %d markers (truth: gel %.2f deg)',
                       math.degrees(seen), markers, math.degrees(truth['gel_angle']))
         self.assertGreaterEqual(markers, 4)
-        self.assertAlmostEqual(seen, truth['gel_angle'], delta=math.radians(1.0))
+        self.assertIn(truth['image_sign'], (-1.0, 1.0))
+        self.assertAlmostEqual(seen, truth['image_sign'] * truth['gel_angle'], delta=math.radians(1.0))
 
         # Lower again and release: the object lies on the table, level.
         self.move_to(q0, 2.0)

@@ -11,8 +11,12 @@ Frames and conventions
   The *finger axis* is therefore the horizontal direction across the object's axis, n = z x a (a = the
   object's axis). A positive physics angle (the object's +axis side goes down, `tactile_sim.physics`)
   is a rotation by +angle about n, and that is how the object turns while held.
-- The GelSight image: the object's +axis points along the image's +x (``axis_sign`` = +1), gravity
-  along the image's +y, the contact centred on the image centre (as `tactile_sim.episode.simulate`).
+- The GelSight image: gravity along the image's +y, the contact centred on the image centre (as
+  `tactile_sim.episode.simulate`). The GelSight is mounted on the tool as ``gel_mount`` (the rotation of
+  `gelsight_optical_frame` in tool0, default: z along tool0's +y, y along tool0's z); at attach its z axis
+  (out of the camera into the gel) in the world decides the sign: ``axis_sign`` = sign(n . z_gel). With
+  +1 the object's +axis points along the image's +x and a positive physics angle is a positive rotation
+  about z_gel, which is what the detector reports; a gripper turned half a turn about its z sees -1.
 
 Holding: the gripper holds when its force is > 0 and its status says "Holding", or when its width
 stopped at the object's width (within 1 mm) with force > 0. Holding with the object between the fingers
@@ -36,7 +40,9 @@ WIDTH_TOLERANCE = 1.0     # mm, gripper width counted as "stopped at the object"
 PRESS_TIME = 0.3          # s, the gel's press ramp after attaching
 MAX_STEP = 0.1            # s, longest physics step per update (a stalled caller does not explode the physics)
 FORCE_RANGE = (1.0, 200.0)  # N, what GraspPhysics accepts
-AXIS_SIGN = 1.0
+# gelsight_optical_frame in tool0: x = -x_tool, y = z_tool (down when the tool points down), z = y_tool
+# (quaternion x, y, z, w = 0, 0.7071068, 0.7071068, 0; `sim_world` publishes it on tf).
+DEFAULT_GEL_MOUNT = np.array([[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
 
 
 def _rot_z(angle):
@@ -67,6 +73,7 @@ class WorldTruth:
     dropped: bool = False
     load_fraction: float = 0.0
     slip_translation: float = 0.0
+    image_sign: float = 1.0  # the GelSight sees image_sign x the physics' angles (the detector's sign)
 
     def to_dict(self):
         def num(v):
@@ -76,7 +83,7 @@ class WorldTruth:
                 'center_of_rotation': [num(float(v)) for v in self.center_of_rotation],
                 'lift': self.lift, 'grasp_offset': num(self.grasp_offset), 'grasp_height': num(self.grasp_height),
                 'dropped': self.dropped, 'load_fraction': self.load_fraction,
-                'slip_translation': self.slip_translation}
+                'slip_translation': self.slip_translation, 'image_sign': self.image_sign}
 
 
 @dataclass
@@ -91,6 +98,7 @@ class _Grasp:
     centre: np.ndarray                   # object centre at attach
     rotation: np.ndarray                 # object rotation at attach
     finger_axis: np.ndarray
+    axis_sign: float = 1.0               # sign(finger_axis . z of the GelSight) at attach
     last_z: float = 0.0
     last_time: float = 0.0
     rising: bool = False
@@ -101,7 +109,7 @@ class World(object):
     """Object, gripper and GelSight. Drive it with `update(t, tool_pose, width, force, status)`."""
 
     def __init__(self, obj=None, x=0.0, y=0.0, yaw=0.0, table_height=0.0, tcp_length=0.15, sensor='mini',
-                 seed=0, gel=None, effects=None):
+                 seed=0, gel=None, effects=None, gel_mount=None):
         self.obj = obj if obj is not None else ObjectSpec()
         self.obj.validate()
         for name, value in (('x', x), ('y', y), ('yaw', yaw), ('table_height', table_height),
@@ -110,6 +118,10 @@ class World(object):
                 raise ValueError('%s is %r; it must be a finite number' % (name, value))
         if sensor not in PRESETS:
             raise ValueError('sensor is %r; it must be one of %s' % (sensor, ', '.join(sorted(PRESETS))))
+        self.gel_mount = DEFAULT_GEL_MOUNT.copy() if gel_mount is None else np.asarray(gel_mount, dtype=float)
+        if self.gel_mount.shape != (3, 3) or not np.allclose(self.gel_mount.dot(self.gel_mount.T), np.eye(3),
+                                                             atol=1e-6):
+            raise ValueError('gel_mount must be a 3x3 rotation matrix')
         self.table_height = float(table_height)
         self.tcp_length = float(tcp_length)
         self.sensor = sensor
@@ -203,15 +215,18 @@ class World(object):
         offset = float(np.clip(np.dot(g - self.position, axis), -self.obj.length / 2, self.obj.length / 2))
         height = float(g[2] - self.table_height)
         contact = self._contact(offset)
-        scenario = Scenario(sensor=self.sensor, obj=self.obj, gel=self.gel, offset=offset,
-                            force=float(np.clip(force, *FORCE_RANGE)), contact=contact, axis_sign=AXIS_SIGN)
-        physics = physics_for(scenario)
         horizontal = np.array([axis[0], axis[1], 0.0])
         horizontal /= max(1e-9, np.linalg.norm(horizontal))
         finger_axis = np.cross([0.0, 0.0, 1.0], horizontal)
+        gel_z = np.asarray(tool_pose, dtype=float)[:3, :3].dot(self.gel_mount[:, 2])
+        axis_sign = 1.0 if float(np.dot(finger_axis, gel_z)) >= 0.0 else -1.0
+        scenario = Scenario(sensor=self.sensor, obj=self.obj, gel=self.gel, offset=offset,
+                            force=float(np.clip(force, *FORCE_RANGE)), contact=contact, axis_sign=axis_sign)
+        physics = physics_for(scenario)
         self.grasp = _Grasp(physics=physics, contact=contact, offset=offset, height=height, start_time=self.time,
                             start_z=float(g[2]), grasp_point=g, centre=self.position.copy(),
-                            rotation=self.rotation.copy(), finger_axis=finger_axis, last_z=float(g[2]))
+                            rotation=self.rotation.copy(), finger_axis=finger_axis, axis_sign=axis_sign,
+                            last_z=float(g[2]))
         self._dropped = False
 
     def detach(self):
@@ -260,8 +275,9 @@ class World(object):
         state = self.grasp.physics.state
         px_per_m = 1000.0 / self.config.mm_per_px
         down = np.array([-math.sin(self.grasp.contact.axis_angle), math.cos(self.grasp.contact.axis_angle)])
-        return GelState(time=t, press=self.press(t), gel_angle=AXIS_SIGN * state.gel_angle,
-                        object_angle=AXIS_SIGN * state.object_angle,
+        sign = self.grasp.axis_sign
+        return GelState(time=t, press=self.press(t), gel_angle=sign * state.gel_angle,
+                        object_angle=sign * state.object_angle,
                         gel_shift=tuple(down * state.gel_shear * px_per_m),
                         object_shift=tuple(down * (state.gel_shear + state.slip_translation) * px_per_m),
                         load=state.load_fraction, phase=self.phase(t))
@@ -274,7 +290,8 @@ class World(object):
         return WorldTruth(time=t, attached=True, phase=self.phase(t), gel_angle=s.gel_angle,
                           object_angle=s.object_angle, center_of_rotation=tuple(self.grasp.contact.center),
                           lift=s.lift, grasp_offset=self.grasp.offset, grasp_height=self.grasp.height,
-                          dropped=s.dropped, load_fraction=s.load_fraction, slip_translation=s.slip_translation)
+                          dropped=s.dropped, load_fraction=s.load_fraction, slip_translation=s.slip_translation,
+                          image_sign=self.grasp.axis_sign)
 
     def frame(self, t=None):
         """(bgr image, WorldTruth) of the GelSight now; the image is rendered by `GelSightRenderer`."""

@@ -12,7 +12,10 @@ Parameters
   (0.4918, 0.1333, 0.4879) pointing down, so the grasp point is at (0.4918, 0.1333, 0.3379)); the fingers
   straddle it at its centre when the table is at z 0.3229 (``~table_height``), 4 cm off its centre of gravity.
 - Private: `sensor` ('mini' | 'r15', default 'mini'), `tcp_length` (m, 0.15, (0, 1]), `table_height`
-  (m, 0.0), `rate` (physics Hz, 200, (0, 2000]), `seed` (int, 0).
+  (m, 0.0), `rate` (physics Hz, 200, (0, 2000]), `seed` (int, 0); the GelSight's mount on the tool:
+  `gel_mount_xyz` (m, [0, -0.015, 0.15]) and `gel_mount_quaternion` ([x, y, z, w], [0, 0.7071068, 0.7071068,
+  0]: z along tool0's +y, y along tool0's z), published as the static tf tool0 -> gelsight_optical_frame
+  (with `publish_gel_tf`, true) and used for the sign of the rendered rotation (`tactile_sim.world`).
 Bad parameters: a fatal log naming them, exit status 1.
 
 Subscribed: `/joint_states` (only the six UR joints, by name; the WSG's finger joints are ignored),
@@ -24,8 +27,8 @@ Published
 - `/gelsight/image_raw` (sensor_msgs/Image bgr8, frame `gelsight_optical_frame`) and `/gelsight/camera_info`
   at the sensor's fps, as the GelSight driver.
 - `/tactile_sim/truth/gelsight` (std_msgs/String, JSON per frame: time, gel_angle, object_angle, phase,
-  attached, lift, grasp_offset, center_of_rotation, ...; angles in rad, physics sign: + = the object's
-  +axis side goes down).
+  attached, lift, grasp_offset, center_of_rotation, image_sign, ...; angles in rad, physics sign: + = the
+  object's +axis side goes down; the GelSight images show image_sign x these angles, the sign from its mount).
 
 Fault knobs: `~blackout` (std_srvs/SetBool): while true, no GelSight frames (image, camera_info, truth);
 `~drop_fraction`, `~duplicate_fraction` (double, 0, [0, 1]): share of GelSight frames dropped, or published twice.
@@ -40,7 +43,8 @@ import threading
 
 import numpy as np
 import rospy
-from geometry_msgs.msg import PoseStamped
+import tf2_ros
+from geometry_msgs.msg import PoseStamped, TransformStamped
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Float32, String
 from std_srvs.srv import SetBool, SetBoolResponse
@@ -63,6 +67,8 @@ INFO_TOPIC = '/gelsight/camera_info'
 STATUS_TOPIC = '/wsg_50_driver/status'
 GEL_FRAME = 'gelsight_optical_frame'
 PUBLISH_RATE = 50.0
+DEFAULT_GEL_XYZ = (0.0, -0.015, 0.15)
+DEFAULT_GEL_QUATERNION = (0.0, 0.70710678, 0.70710678, 0.0)
 
 
 class ParamError(ValueError):
@@ -106,9 +112,39 @@ def read_params():
     seed = rospy.get_param('~seed', 0)
     if isinstance(seed, bool) or not isinstance(seed, int):
         raise ParamError('parameter %s is %r; it must be an integer' % (rospy.resolve_name('~seed'), seed))
+    xyz = rospy.get_param('~gel_mount_xyz', list(DEFAULT_GEL_XYZ))
+    quat = rospy.get_param('~gel_mount_quaternion', list(DEFAULT_GEL_QUATERNION))
+    for name, value, size in (('~gel_mount_xyz', xyz, 3), ('~gel_mount_quaternion', quat, 4)):
+        if not isinstance(value, (list, tuple)) or len(value) != size or not all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value):
+            raise ParamError('parameter %s is %r; it must be a list of %d finite numbers'
+                             % (rospy.resolve_name(name), value, size))
+    norm = math.sqrt(sum(v * v for v in quat))
+    if norm < 1e-6:
+        raise ParamError('parameter %s is %r; it must be a non-zero quaternion [x, y, z, w]'
+                         % (rospy.resolve_name('~gel_mount_quaternion'), quat))
+    quat = [v / norm for v in quat]
     kwargs = dict(obj=obj, x=values['x'], y=values['y'], yaw=values['yaw'], table_height=table,
-                  tcp_length=tcp, sensor=sensor, seed=seed)
-    return kwargs, rate
+                  tcp_length=tcp, sensor=sensor, seed=seed, gel_mount=_quaternion_matrix(quat))
+    return kwargs, rate, (xyz, quat)
+
+
+def _quaternion_matrix(q):
+    x, y, z, w = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def gel_transform(xyz, quat):
+    """The static tf tool0 -> gelsight_optical_frame of the mount."""
+    t = TransformStamped()
+    t.header.stamp = rospy.Time.now()
+    t.header.frame_id = 'tool0'
+    t.child_frame_id = GEL_FRAME
+    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = xyz
+    (t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z, t.transform.rotation.w) = quat
+    return t
 
 
 def pose_message(position, rotation, stamp):
@@ -243,11 +279,14 @@ class SimWorldNode(object):
 def main():
     rospy.init_node('sim_world')
     try:
-        kwargs, rate = read_params()
+        kwargs, rate, mount = read_params()
         node = SimWorldNode(kwargs, rate)
     except (ParamError, ValueError) as err:
         rospy.logfatal('%s: %s', rospy.get_name(), err)
         sys.exit(1)
+    if rospy.get_param('~publish_gel_tf', True):
+        broadcaster = tf2_ros.StaticTransformBroadcaster()
+        broadcaster.sendTransform(gel_transform(*mount))
     rospy.loginfo('sim_world: %s object, sensor %s, table at %.3f m', kwargs['obj'].shape, kwargs['sensor'],
                   kwargs['table_height'])
     node.spin()

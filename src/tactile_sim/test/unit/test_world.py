@@ -97,8 +97,10 @@ class WorldTest(unittest.TestCase):
         # The +axis end goes down for a positive angle: the object's x axis points below the horizontal.
         self.assertLess(sign * rotation[2, 0], -math.sin(math.radians(2)))
         self.assertAlmostEqual(rotation[2, 0], -math.sin(truth.object_angle), places=6)
-        # The GelSight truth and image see the same twist (axis_sign +1).
-        self.assertAlmostEqual(w.gel_state().gel_angle, truth.gel_angle)
+        # The GelSight sees the twist with the sign of its mount: tool_at's tool y is -y of the world, the
+        # default mount's z is tool y, the finger axis z x a is +y: image_sign -1.
+        self.assertEqual(truth.image_sign, -1.0)
+        self.assertAlmostEqual(w.gel_state().gel_angle, -truth.gel_angle)
         image, frame_truth = w.frame()
         self.assertEqual(frame_truth.gel_angle, truth.gel_angle)
         self.assertEqual(tuple(frame_truth.center_of_rotation), (160.0, 120.0))
@@ -133,6 +135,21 @@ class WorldTest(unittest.TestCase):
         np.testing.assert_allclose(rotation, np.eye(3), atol=1e-9)
         self.assertEqual(w.truth().phase, 'no_contact')
         self.assertFalse(w.truth().attached)
+
+    def test_image_sign_follows_the_gelsight_mount(self):
+        # Tool turned half a turn about its z: the GelSight faces the other way and sees the physics' sign.
+        w = self.make(cog=0.04)
+        tool = tool_at(0.5, 0.1, TABLE + 0.015)
+        tool[:3, :3] = np.diag([-1.0, 1.0, -1.0])
+        t, tool = self.run_for(w, 0.0, 0.5, tool)
+        self.assertTrue(w.attached)
+        t, tool = self.run_for(w, t, 1.0, tool, rise=0.05)
+        truth = w.truth()
+        self.assertEqual(truth.image_sign, 1.0)
+        self.assertGreater(truth.gel_angle, math.radians(2))
+        self.assertAlmostEqual(w.gel_state().gel_angle, truth.gel_angle)
+        with self.assertRaises(ValueError):
+            World(gel_mount=np.ones((3, 3)))
 
     def test_press_ramp_and_free_gel(self):
         w = self.make()

@@ -1,0 +1,66 @@
+<!-- The simulated lab (tactile_sim: fake UR5e, fake WSG50, simulated GelSight world, fake Azure Kinect) with the
+     same detector, size estimator and regrasp server as robot.launch, unchanged. The object's centre of gravity
+     is hidden from the stack: only the world knows cog_offset. Send a goal:
+       rostopic pub -1 /regrasp/goal regrasp_actions/RegraspActionGoal '{}'    (or scripts/demo, make demo) -->
+<launch>
+  <!-- the object on the table (base_link; yaw 0 = its axis along x) -->
+  <arg name="shape" default="bar" doc="bar | box | cylinder"/>
+  <arg name="length" default="0.25"/>
+  <arg name="width" default="0.03"/>
+  <arg name="height" default="0.03"/>
+  <arg name="x" default="0.49"/>
+  <arg name="y" default="0.13"/>
+  <arg name="yaw" default="0.0"/>
+  <arg name="mass" default="0.3" doc="kg"/>
+  <arg name="cog_offset" default="0.04" doc="m from the geometric centre along +axis (hidden from the stack)"/>
+  <arg name="friction" default="0.9"/>
+  <arg name="table_height" default="0.0" doc="m, table top in base_link"/>
+  <arg name="sensor" default="mini" doc="simulated GelSight: mini (320x240 at 25 fps) | r15 (640x480 at 30 fps)"/>
+  <arg name="seed" default="0"/>
+  <!-- the stack -->
+  <arg name="policy" default="secant" doc="secant | paper"/>
+  <arg name="max_attempts" default="6"/>
+  <arg name="method" default="rigid" doc="detector: rigid | paper"/>
+  <arg name="size_method" default="extent" doc="object_size: extent | paper"/>
+  <arg name="rviz" default="false"/>
+
+  <rosparam param="/tactile_sim/object" subst_value="true">
+    {shape: $(arg shape), length: $(arg length), width: $(arg width), height: $(arg height), x: $(arg x),
+     y: $(arg y), yaw: $(arg yaw), mass: $(arg mass), cog_offset: $(arg cog_offset), friction: $(arg friction)}
+  </rosparam>
+
+  <!-- The robot's stand-ins, on the real drivers' names. -->
+  <node pkg="tactile_sim" type="fake_ur_driver" name="fake_ur_driver" output="screen">
+    <param name="rate" value="125"/>
+  </node>
+  <node pkg="tactile_sim" type="fake_wsg_driver" name="wsg_50_driver" output="screen">
+    <param name="rate" value="50"/>
+    <remap from="/joint_states" to="/wsg_50_driver/joint_states"/>
+  </node>
+  <!-- Publishes the GelSight's images (/gelsight/image_raw) and its mount tool0 -> gelsight_optical_frame. -->
+  <node pkg="tactile_sim" type="sim_world" name="sim_world" output="screen">
+    <param name="sensor" value="$(arg sensor)"/>
+    <param name="table_height" value="$(arg table_height)"/>
+    <param name="tcp_length" value="0.15"/>
+    <param name="seed" value="$(arg seed)"/>
+  </node>
+  <group ns="k4a">
+    <node pkg="tactile_sim" type="fake_kinect" name="fake_kinect" output="screen">
+      <param name="table_height" value="$(arg table_height)"/>
+      <param name="rate" value="2.0"/>
+      <param name="seed" value="$(arg seed)"/>
+    </node>
+  </group>
+
+  <include file="$(find tactile_regrasp)/stack.launch">
+    <arg name="points" value="/k4a/points2"/>
+    <arg name="expected_rate" value="$(eval 25.0 if arg('sensor') == 'mini' else 30.0)"/>
+    <arg name="policy" value="$(arg policy)"/>
+    <arg name="max_attempts" value="$(arg max_attempts)"/>
+    <arg name="method" value="$(arg method)"/>
+    <arg name="size_method" value="$(arg size_method)"/>
+    <arg name="tcp_offset" value="0.15"/>
+  </include>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find tactile_regrasp)/config/regrasp.rviz"/>
+</launch>
