@@ -18,7 +18,7 @@ CATKIN_MAKE := catkin_make --source $(ROOT) --build $(BUILD) -DCMAKE_BUILD_TYPE=
 	-DCATKIN_DEVEL_PREFIX=$(DEVEL) -DPYTHON_EXECUTABLE=/usr/bin/python3 -DTACTILE_SHARED_DATA=$(SHARED_DATA)
 SOURCE_DEVEL := $(SOURCE_ROS) source $(DEVEL)/setup.bash;
 
-.PHONY: setup build test lint format demo clean
+.PHONY: setup build test lint format demo demo-video clean
 
 setup:
 	@$(ROOT)/scripts/setup
@@ -44,9 +44,14 @@ lint: setup
 format: setup
 	@$(ROOT)/scripts/lint --fix
 
-# Until the simulated lab exists: replay a GelSight Mini recording through the driver and show its rate.
+# The whole loop in the simulated lab: measure a randomly unbalanced object, regrasp until it holds (SEED=n).
+SEED ?= 1
 demo: build
-	@$(SOURCE_DEVEL) $(ROOT)/scripts/demo
+	@$(SOURCE_DEVEL) SEED=$(SEED) $(ROOT)/scripts/demo
+
+# A GelSight Mini recording through the driver, and its frame rate.
+demo-video: build
+	@$(SOURCE_DEVEL) $(ROOT)/scripts/demo_video
 
 clean:
 	rm -rf $(BUILD)
