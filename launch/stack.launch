@@ -11,6 +11,7 @@
   <arg name="max_attempts" default="6"/>
   <arg name="tcp_offset" default="0.15" doc="m from tool0 to the point between the fingertips"/>
   <arg name="server_params" default="$(find tactile_regrasp)/config/regrasp_server.yaml"/>
+  <arg name="kinematics_config" default="" doc="server: UR calibration YAML (ur_calibration); empty = nominal UR5e"/>
   <arg name="detector" default="true"/>
   <arg name="object_size" default="true"/>
   <arg name="server" default="true"/>
@@ -33,6 +34,7 @@
     <param name="max_attempts" value="$(arg max_attempts)"/>
     <param name="tcp_offset" value="$(arg tcp_offset)"/>
     <param name="base_frame" value="$(arg base_frame)"/>
+    <param if="$(eval kinematics_config != '')" name="kinematics_config" value="$(arg kinematics_config)"/>
     <param name="detector_reset_service" value="/gelsight/rotation_detector/reset"/>
     <remap from="rotation_state" to="/gelsight/rotation_state"/>
     <remap from="object" to="/object"/>

@@ -10,6 +10,7 @@ ends): `move`, `grasp`, `release` (wsg_50_common/Move, mm and mm/s), `set_force`
 answers error 0 also when the fingers closed on nothing), not from the service's error code alone.
 """
 import threading
+import time
 
 import rospy
 from std_srvs.srv import Empty
@@ -26,6 +27,7 @@ _GCL = ('E_SUCCESS E_NOT_AVAILABLE E_NO_SENSOR E_NOT_INITIALIZED E_ALREADY_RUNNI
         'E_CMD_FAILED E_CMD_ABORTED E_INVALID_HANDLE E_NOT_FOUND E_NOT_OPEN E_IO_ERROR E_INVALID_PARAMETER '
         'E_INDEX_OUT_OF_BOUNDS E_CMD_PENDING E_OVERRUN E_RANGE_ERROR E_AXIS_BLOCKED E_FILE_EXISTS').split()
 ERROR_NAMES = dict(enumerate(_GCL))
+HOLD_SETTLE = 0.5  # s the status may take after `grasp` returns to show the part held
 ERROR_NAMES[255] = 'out of range'
 
 
@@ -102,7 +104,12 @@ class Wsg50Gripper(object):
     def grasp(self, force):
         self._call('set_force', float(force))
         self._call('grasp', float(self.grasp_width), float(self.grasp_speed))
+        # The status may lag the service's return by a cycle or two (force still 0 while "Grasping"): give it
+        # HOLD_SETTLE seconds to show the grip before calling the grasp empty.
         status = self._fresh_status()
+        deadline = time.monotonic() + HOLD_SETTLE
+        while not self._holds(status) and time.monotonic() < deadline:
+            status = self._fresh_status()
         text = 'width %.1f mm, force %.1f N, status %r' % (status.width, status.force, status.status)
         return self._holds(status), text
 

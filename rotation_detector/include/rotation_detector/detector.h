@@ -176,6 +176,8 @@ private:
   bool imprintOrientation(double* angle, double* coherence) const;
   bool trackImprint();
   double stable_imprint_angle_ = 0.0;
+  static constexpr size_t kImprintFrames = 5;  ///< contact frames whose imprint direction the stable one averages
+  std::vector<double> contact_imprints_;
   double stable_area_ = 0.0;
   cv::Point2d stable_centroid_;
 

@@ -191,6 +191,7 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
       {
         r.state = State::kContact;
         r.contact_stamp = stamp;
+        contact_imprints_.clear();
         contact_frame_count_ = contact_run_;
         last_motion_ = -1.0;
         release_run_ = 0;
@@ -219,6 +220,17 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
         }
       }
       const double motion = n ? sum / n : 0.0;
+      // The imprint's direction over the last frames before stable contact: one frame's is noisy, and its error
+      // would bias every contour angle after it.
+      double imprint = 0.0, coherence = 0.0;
+      if (imprintOrientation(&imprint, &coherence) && coherence >= config_.min_imprint_quality)
+      {
+        contact_imprints_.push_back(imprint);
+        if (contact_imprints_.size() > kImprintFrames)
+        {
+          contact_imprints_.erase(contact_imprints_.begin());
+        }
+      }
       const bool steady = last_motion_ >= 0 && motion < config_.stable_motion &&
                           std::abs(motion - last_motion_) < config_.stable_motion;
       last_motion_ = motion;
@@ -424,6 +436,18 @@ void RotationDetector::enterStable(double stamp)
   double coherence = 0.0;
   imprint_tracking_ =
       imprintOrientation(&stable_imprint_angle_, &coherence) && coherence >= config_.min_imprint_quality;
+  if (imprint_tracking_ && !contact_imprints_.empty())
+  {
+    // Axial mean (period pi) of this frame's direction and the last contact frames'.
+    double c = std::cos(2 * stable_imprint_angle_), s = std::sin(2 * stable_imprint_angle_);
+    for (double a : contact_imprints_)
+    {
+      c += std::cos(2 * a);
+      s += std::sin(2 * a);
+    }
+    stable_imprint_angle_ = wrapHalfTurn(0.5 * std::atan2(s, c));
+  }
+  contact_imprints_.clear();
   imprint_angle_ = 0.0;
   onset_run_ = 0;
 }
