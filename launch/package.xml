@@ -13,5 +13,13 @@
   <exec_depend>object_size</exec_depend>
   <exec_depend>regrasp_actions</exec_depend>
   <exec_depend>tactile_sim</exec_depend>
+  <exec_depend>actionlib</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>rosbag</exec_depend>
+  <exec_depend>actionlib_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>tf2_ros</exec_depend>
   <test_depend>roslaunch</test_depend>
+  <test_depend>rostest</test_depend>
 </package>
