@@ -1,16 +1,6 @@
 """The attempt / episode logic with a fake clock, arm, gripper and detector: every path, no ROS, fast."""
 import math
-import os
-import sys
 import unittest
-
-try:
-    import regrasp_actions.episode  # noqa: F401  (installed, or on the path already)
-except ImportError:
-    _SRC = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'src')
-    sys.path.insert(0, _SRC)
-    if hasattr(sys.modules.get('regrasp_actions'), '__path__'):
-        sys.modules['regrasp_actions'].__path__.append(os.path.join(_SRC, 'regrasp_actions'))
 
 import numpy as np
 

@@ -1,18 +1,6 @@
 """Regrasp policies: the paper's step rule exactly, the secant policy's steps, and properties over random objects."""
 import math
-import os
-import sys
 import unittest
-
-try:
-    import regrasp_actions.policy  # noqa: F401  (installed, or on the path already)
-except ImportError:
-    # Run from the source tree without a catkin build: the package is in ../../src. If another
-    # regrasp_actions (e.g. only the generated messages) was imported first, extend its path as catkin does.
-    _SRC = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'src')
-    sys.path.insert(0, _SRC)
-    if hasattr(sys.modules.get('regrasp_actions'), '__path__'):
-        sys.modules['regrasp_actions'].__path__.append(os.path.join(_SRC, 'regrasp_actions'))
 
 import numpy as np
 
