@@ -133,9 +133,12 @@ class Settings:
     reset_frames: int = 5
     reset_timeout: float = 2.0
     blackout_timeout: float = 0.5
+    censored_ratio: float = 1.5   # a peak under this x the threshold was stopped at it: only its sign is used
 
     def validate(self):
         """Raises ValueError naming the first bad setting."""
+        if not (math.isfinite(self.censored_ratio) and self.censored_ratio >= 0):
+            raise ValueError('censored_ratio is %r; it must be >= 0 (0: never censored)' % (self.censored_ratio,))
         positive = ('approach_speed', 'descend_speed', 'lift_speed', 'place_speed', 'lift_height', 'tcp_offset',
                     'force', 'rotation_threshold', 'settle_timeout', 'reset_timeout', 'blackout_timeout')
         non_negative = ('approach_height', 'extra_lift', 'first_hold', 'final_hold', 'finger_margin')
@@ -235,7 +238,9 @@ class RegraspEpisode(object):
                     return Outcome(ABORTED, 'no stable grasp in %d attempt(s) (max_attempts); offsets %s mm'
                                    % (self.attempt, ', '.join('%+.1f' % (1000 * o) for o in offsets)),
                                    offsets, angles, self.grasp)
-                offset = policy.next_offset(self.offset, signed)
+                # Stopped as soon as it crossed the threshold, the angle's size is censored: only its sign tells.
+                censored = abs(self.peak) < self.s.censored_ratio * target.rotation_threshold
+                offset = policy.next_offset(self.offset, signed, saturated=censored)
                 if offset is None:
                     return Outcome(ABORTED, 'no admissible grasp offset left after %d attempt(s) (the centre of '
                                    'gravity lies beyond the reach of the fingers, or the attempts bracket it '

@@ -78,6 +78,7 @@ def read_settings():
         policy=_string('policy', d.policy, ('paper', 'secant')),
         max_attempts=_number('max_attempts', d.max_attempts, 1, 100, integer=True),
         finger_margin=_number('finger_margin', d.finger_margin, 0.0, 0.2),
+        censored_ratio=_number('censored_ratio', d.censored_ratio, 0.0, 10.0),
         settle_timeout=_number('settle_timeout', d.settle_timeout, 0.0, 60.0, low_open=True),
         reset_frames=_number('reset_frames', d.reset_frames, 0, 100, integer=True),
         reset_timeout=_number('reset_timeout', d.reset_timeout, 0.0, 60.0, low_open=True),

@@ -59,8 +59,12 @@ class SecantPolicyTest(unittest.TestCase):
         p = SecantPolicy(0.3, prior_slope=3.0)
         self.assertAlmostEqual(p.next_offset(0.0, 0.21), 0.07)
         self.assertEqual(p.history[-1].rule, 'model')
-        # A saturated first angle says nothing about the distance: the paper's 0.4 L.
+        # A saturated first angle says nothing about the distance: halfway to the end (or, without censored
+        # bisection, the paper's 0.4 L).
         q = SecantPolicy(0.3, prior_slope=3.0)
+        self.assertAlmostEqual(q.next_offset(0.0, -0.1, saturated=True), -0.0675)
+        self.assertEqual(q.history[-1].rule, 'end_bisection')
+        q = SecantPolicy(0.3, prior_slope=3.0, censored_bisection=False)
         self.assertAlmostEqual(q.next_offset(0.0, -0.1, saturated=True), -0.12)
         self.assertEqual(q.history[-1].rule, 'first')
 
@@ -86,6 +90,25 @@ class SecantPolicyTest(unittest.TestCase):
         s = p.next_offset(0.12, -25 * DEG)
         self.assertAlmostEqual(s, 0.06)
         self.assertEqual(p.history[-1].rule, 'bisection')
+
+    def test_censored_angles_bisect_towards_the_end_of_the_object(self):
+        # Lift stopped at the threshold: only the sign counts; the centre of gravity lies between the frontier
+        # and the end (limit 0.15 - 0.015 = 0.135).
+        p = SecantPolicy(0.3)
+        self.assertAlmostEqual(p.next_offset(0.0, 5.5 * DEG, saturated=True), 0.0675)
+        self.assertEqual(p.history[-1].rule, 'end_bisection')
+        self.assertAlmostEqual(p.next_offset(0.0675, 5.3 * DEG, saturated=True), 0.10125)
+        # A flip brackets it: bisection inside the bracket.
+        self.assertAlmostEqual(p.next_offset(0.10125, -5.2 * DEG, saturated=True), 0.084375)
+        self.assertEqual(p.history[-1].rule, 'bisection')
+        # Towards the negative end too.
+        q = SecantPolicy(0.3)
+        self.assertAlmostEqual(q.next_offset(0.0, -5.5 * DEG, saturated=True), -0.0675)
+
+    def test_censored_bisection_can_be_switched_off(self):
+        p = SecantPolicy(0.3, censored_bisection=False)
+        self.assertAlmostEqual(p.next_offset(0.0, 5.5 * DEG, saturated=True), 0.12)   # the paper's 0.4 L
+        self.assertEqual(p.history[-1].rule, 'first')
 
     def test_illinois_keeps_moving_a_stale_end(self):
         # A strongly curved angle profile makes plain regula falsi creep from one side; Illinois speeds it up.
