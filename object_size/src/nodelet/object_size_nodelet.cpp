@@ -5,7 +5,8 @@
  * converts the cloud, transforms the result with tf2 and logs.
  *
  * Threading: the cloud callback, reconfigure and the diagnostics timer may run on different threads of the nodelet
- * manager; the estimator and the last status are behind mutex_. A cloud takes tens of ms, so the subscriber queue is
+ * manager; the settings and the last status are behind mutexes, held only to copy them, never while a cloud is
+ * measured (the estimator is stateless and built per cloud from a copy). A cloud takes tens of ms, so the queue is
  * short (`~queue_size`, 1): a newer cloud replaces one waiting, none piles up.
  */
 #include <chrono>
@@ -107,7 +108,7 @@ private:
                     error.c_str());
       return;
     }
-    estimator_ = std::make_unique<ObjectSizeEstimator>(full);
+    params_ = full;
 
     tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
     tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
@@ -177,13 +178,13 @@ private:
   {
     Params p;
     std::string error;
-    std::lock_guard<std::mutex> lock(mutex_);
     if (!toParams(c, p, error))
     {
       NODELET_ERROR("Reconfigure rejected: %s; keeping the previous settings.", error.c_str());
       return;
     }
-    estimator_->setParams(p);
+    std::lock_guard<std::mutex> lock(mutex_);
+    params_ = p;
   }
 
   /// Validates the message itself (fields, sizes) before PCL touches it.
@@ -251,20 +252,28 @@ private:
       up = (cloud_to_up.linear().transpose() * Eigen::Vector3d::UnitZ()).cast<float>();
     }
 
-    Result r;
-    const auto t0 = std::chrono::steady_clock::now();
+    // This cloud's settings: the configured ones with its up direction and target point.
+    Params p;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      Params p = estimator_->params();
-      p.up = up;
-      p.use_target_point = use_target_point_;
-      if (use_target_point_)
-      {
-        p.target_point = (cloud_to_target.inverse() * target_point_.cast<double>()).cast<float>();
-      }
-      estimator_->setParams(p);
-      r = estimator_->estimate(cloud);
+      p = params_;
     }
+    p.up = up;
+    p.use_target_point = use_target_point_;
+    if (use_target_point_)
+    {
+      p.target_point = (cloud_to_target.inverse() * target_point_.cast<double>()).cast<float>();
+    }
+    const std::string invalid = p.validate();
+    if (!invalid.empty())
+    {
+      NODELET_ERROR_THROTTLE(5.0, "Cannot measure the cloud on %s: %s (check up_frame / up)",
+                             subscriber_.getTopic().c_str(), invalid.c_str());
+      setStatus(diagnostic_msgs::DiagnosticStatus::ERROR, invalid);
+      return;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const Result r = ObjectSizeEstimator(p).estimate(cloud);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
     if (!r.hasObject())
@@ -420,8 +429,8 @@ private:
     }
   }
 
-  std::mutex mutex_;  // estimator_
-  std::unique_ptr<ObjectSizeEstimator> estimator_;
+  std::mutex mutex_;  // params_
+  Params params_;     // the start-up settings with the reconfigured ones
   Params base_params_;
   Eigen::Vector3f up_param_ = Eigen::Vector3f(0.f, 0.f, -1.f);
   Eigen::Vector3f target_point_ = Eigen::Vector3f::Zero();

@@ -137,11 +137,9 @@ class Settings:
 
     def validate(self):
         """Raises ValueError naming the first bad setting."""
-        if not (math.isfinite(self.censored_ratio) and self.censored_ratio >= 0):
-            raise ValueError('censored_ratio is %r; it must be >= 0 (0: never censored)' % (self.censored_ratio,))
         positive = ('approach_speed', 'descend_speed', 'lift_speed', 'place_speed', 'lift_height', 'tcp_offset',
                     'force', 'rotation_threshold', 'settle_timeout', 'reset_timeout', 'blackout_timeout')
-        non_negative = ('approach_height', 'extra_lift', 'first_hold', 'final_hold', 'finger_margin')
+        non_negative = ('approach_height', 'extra_lift', 'first_hold', 'final_hold', 'finger_margin', 'censored_ratio')
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):

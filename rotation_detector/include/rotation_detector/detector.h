@@ -178,6 +178,7 @@ private:
   double stable_imprint_angle_ = 0.0;
   static constexpr size_t kImprintFrames = 5;  ///< contact frames whose imprint direction the stable one averages
   std::vector<double> contact_imprints_;
+  bool imprint_coherent_now_ = false;  ///< this contact frame's imprint direction was coherent (and is the last one)
   double stable_area_ = 0.0;
   cv::Point2d stable_centroid_;
 

@@ -223,7 +223,8 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
       // The imprint's direction over the last frames before stable contact: one frame's is noisy, and its error
       // would bias every contour angle after it.
       double imprint = 0.0, coherence = 0.0;
-      if (imprintOrientation(&imprint, &coherence) && coherence >= config_.min_imprint_quality)
+      imprint_coherent_now_ = imprintOrientation(&imprint, &coherence) && coherence >= config_.min_imprint_quality;
+      if (imprint_coherent_now_)
       {
         contact_imprints_.push_back(imprint);
         if (contact_imprints_.size() > kImprintFrames)
@@ -433,13 +434,12 @@ void RotationDetector::enterStable(double stamp)
     deep += inside.at<float>(cvRound(p.y), cvRound(p.x)) >= 0.25 * markers_.spacing() ? 1 : 0;
   }
   use_markers_ = deep >= config_.min_contact_markers;
-  double coherence = 0.0;
-  imprint_tracking_ =
-      imprintOrientation(&stable_imprint_angle_, &coherence) && coherence >= config_.min_imprint_quality;
-  if (imprint_tracking_ && !contact_imprints_.empty())
+  // This frame's imprint direction was taken with the contact frames' (kContact, this very frame): the imprint is
+  // followed when it is coherent now, from the axial mean (period pi) over those frames.
+  imprint_tracking_ = imprint_coherent_now_ && !contact_imprints_.empty();
+  if (imprint_tracking_)
   {
-    // Axial mean (period pi) of this frame's direction and the last contact frames'.
-    double c = std::cos(2 * stable_imprint_angle_), s = std::sin(2 * stable_imprint_angle_);
+    double c = 0.0, s = 0.0;
     for (double a : contact_imprints_)
     {
       c += std::cos(2 * a);

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tactile_sim.episode import Scenario, physics_for
+from tactile_sim.kinect import quaternion_to_matrix
 from tactile_sim.physics import GelSpec, ObjectSpec
 from tactile_sim.renderer import PRESETS, Contact, Effects, GelSightRenderer, GelState
 
@@ -40,9 +41,11 @@ WIDTH_TOLERANCE = 1.0     # mm, gripper width counted as "stopped at the object"
 PRESS_TIME = 0.3          # s, the gel's press ramp after attaching
 MAX_STEP = 0.1            # s, longest physics step per update (a stalled caller does not explode the physics)
 FORCE_RANGE = (1.0, 200.0)  # N, what GraspPhysics accepts
-# gelsight_optical_frame in tool0: x = -x_tool, y = z_tool (down when the tool points down), z = y_tool
-# (quaternion x, y, z, w = 0, 0.7071068, 0.7071068, 0; `sim_world` publishes it on tf).
-DEFAULT_GEL_MOUNT = np.array([[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
+# gelsight_optical_frame in tool0 (`sim_world` publishes it on tf): x = -x_tool, y = z_tool (down when the tool
+# points down), z = y_tool, on the finger 15 mm to tool0's -y at the fingertips.
+DEFAULT_GEL_XYZ = (0.0, -0.015, 0.15)
+DEFAULT_GEL_QUATERNION = (0.0, 0.70710678, 0.70710678, 0.0)
+DEFAULT_GEL_MOUNT = quaternion_to_matrix(DEFAULT_GEL_QUATERNION)
 
 
 def _rot_z(angle):

@@ -54,7 +54,8 @@ from tactile_sim import ur5e
 from tactile_sim.dataset import image_message
 from tactile_sim.physics import ObjectSpec
 from tactile_sim.renderer import PRESETS
-from tactile_sim.world import World, frame_copies
+from tactile_sim.kinect import quaternion_to_matrix
+from tactile_sim.world import DEFAULT_GEL_QUATERNION, DEFAULT_GEL_XYZ, World, frame_copies
 
 OBJECT_PARAM = '/tactile_sim/object'
 DEFAULT_OBJECT = {'shape': 'bar', 'length': 0.25, 'width': 0.03, 'height': 0.03, 'x': 0.4919, 'y': 0.1333,
@@ -67,8 +68,6 @@ INFO_TOPIC = '/gelsight/camera_info'
 STATUS_TOPIC = '/wsg_50_driver/status'
 GEL_FRAME = 'gelsight_optical_frame'
 PUBLISH_RATE = 50.0
-DEFAULT_GEL_XYZ = (0.0, -0.015, 0.15)
-DEFAULT_GEL_QUATERNION = (0.0, 0.70710678, 0.70710678, 0.0)
 
 
 class ParamError(ValueError):
@@ -119,21 +118,16 @@ def read_params():
                 isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value):
             raise ParamError('parameter %s is %r; it must be a list of %d finite numbers'
                              % (rospy.resolve_name(name), value, size))
+    try:
+        mount = quaternion_to_matrix(quat)
+    except ValueError as err:
+        raise ParamError('parameter %s: %s; it must be a non-zero quaternion [x, y, z, w]'
+                         % (rospy.resolve_name('~gel_mount_quaternion'), err))
     norm = math.sqrt(sum(v * v for v in quat))
-    if norm < 1e-6:
-        raise ParamError('parameter %s is %r; it must be a non-zero quaternion [x, y, z, w]'
-                         % (rospy.resolve_name('~gel_mount_quaternion'), quat))
     quat = [v / norm for v in quat]
     kwargs = dict(obj=obj, x=values['x'], y=values['y'], yaw=values['yaw'], table_height=table,
-                  tcp_length=tcp, sensor=sensor, seed=seed, gel_mount=_quaternion_matrix(quat))
+                  tcp_length=tcp, sensor=sensor, seed=seed, gel_mount=mount)
     return kwargs, rate, (xyz, quat)
-
-
-def _quaternion_matrix(q):
-    x, y, z, w = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 def gel_transform(xyz, quat):
