@@ -8,7 +8,7 @@ add_compile_options(-Wall -Wextra)
 find_package(catkin REQUIRED COMPONENTS cv_bridge diagnostic_msgs diagnostic_updater dynamic_reconfigure geometry_msgs
                                         image_transport message_generation nodelet pluginlib rosbag roscpp sensor_msgs
                                         std_msgs std_srvs)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs video videoio)
 
 add_message_files(FILES RotationState.msg)
 generate_messages(DEPENDENCIES geometry_msgs std_msgs)

@@ -15,7 +15,8 @@ namespace
 constexpr double kDeg = M_PI / 180.0;
 
 /// A lit gel with a 7x9 (or 10x14) dot grid; inside the contact rectangle the dots turn by @p angle about the
-/// contact centre, shift by @p shift and spread by @p spread (pressing), and the imprint is brighter.
+/// contact centre, shift by @p shift and spread by @p spread (pressing), and the imprint is brighter. With
+/// `dot_share` < 1 the dots turn by only that share of the imprint's angle (rotational slip).
 class Gel
 {
 public:
@@ -28,6 +29,10 @@ public:
     radius_ = 0.17 * s;
     contact_ = cv::Rect2d(w * 0.2, h * 0.3, w * 0.6, h * 0.4);
   }
+
+  /// The contact as shares of the image (x, y, width, height).
+  void setContact(double x, double y, double w, double h) { contact_ = cv::Rect2d(w_ * x, h_ * y, w_ * w, h_ * h); }
+  double dot_share = 1.0;
 
   cv::Mat frame(bool touching, double angle = 0.0, cv::Point2d shift = {}, double spread = 0.0, unsigned seed = 0)
   {
@@ -53,8 +58,8 @@ public:
       if (touching && contact_.contains(d))
       {
         const cv::Point2d v = d - c;
-        q = c +
-            cv::Point2d(std::cos(angle) * v.x - std::sin(angle) * v.y, std::sin(angle) * v.x + std::cos(angle) * v.y);
+        const double a = dot_share * angle;
+        q = c + cv::Point2d(std::cos(a) * v.x - std::sin(a) * v.y, std::sin(a) * v.x + std::cos(a) * v.y);
         q += shift + spread * v;
       }
       cv::circle(img, cv::Point(cvRound(q.x * 16), cvRound(q.y * 16)), cvRound(radius_ * 16), cv::Scalar(40, 40, 40),
@@ -216,6 +221,72 @@ TEST(Detector, LargerSensorAndGrid)
                        });
   EXPECT_EQ(r.back().state, State::kRotating);
   EXPECT_NEAR(r.back().angle, -8.0 * kDeg, 0.3 * kDeg);
+}
+
+TEST(Detector, MarkersAndImprintAreFused)
+{
+  Gel gel;
+  RotationDetector d;
+  const auto r = grasp(d, gel, 16,
+                       [](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         a = 0.5 * kDeg * k;
+                         s = {};
+                         sp = 0;
+                       });
+  const Result& last = r.back();
+  EXPECT_EQ(last.method, Method::kMarkers);
+  EXPECT_GT(last.marker_sigma, 0.0);
+  EXPECT_GT(last.imprint_sigma, 0.0);
+  EXPECT_GT(last.imprint_quality, 0.9);
+  EXPECT_NEAR(last.marker_angle, 8.0 * kDeg, 0.3 * kDeg);
+  EXPECT_NEAR(last.imprint_angle, 8.0 * kDeg, 0.2 * kDeg);
+  // The reported angle lies between the two, nearer the one with the smaller sigma.
+  const double lo = std::min(last.marker_angle, last.imprint_angle),
+               hi = std::max(last.marker_angle, last.imprint_angle);
+  EXPECT_GE(last.angle, lo - 1e-9);
+  EXPECT_LE(last.angle, hi + 1e-9);
+  const double nearer = last.marker_sigma < last.imprint_sigma ? last.marker_angle : last.imprint_angle;
+  EXPECT_LE(std::abs(last.angle - nearer), 0.5 * (hi - lo) + 1e-9);
+}
+
+TEST(Detector, ImprintCarriesAThinContact)
+{
+  // A pen-like strip across the gel: one row of markers at most inside, the imprint's edges carry the angle.
+  Gel gel;
+  gel.setContact(0.1, 0.47, 0.8, 0.06);
+  RotationDetector d;
+  const auto r = grasp(d, gel, 14,
+                       [](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         a = -0.5 * kDeg * k;
+                         s = {};
+                         sp = 0;
+                       });
+  EXPECT_EQ(r.back().state, State::kRotating);
+  EXPECT_EQ(r.back().method, Method::kContour);
+  EXPECT_NEAR(r.back().angle, -7.0 * kDeg, 0.3 * kDeg);
+  EXPECT_TRUE(r.back().unstable);
+}
+
+TEST(Detector, RotationalSlipFollowsTheImprint)
+{
+  // The gel saturates: its dots turn by a third of the object's angle, the imprint by all of it.
+  Gel gel;
+  gel.dot_share = 1.0 / 3.0;
+  RotationDetector d;
+  const auto r = grasp(d, gel, 20,
+                       [](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         a = 0.6 * kDeg * k;
+                         s = {};
+                         sp = 0;
+                       });
+  EXPECT_EQ(r.back().state, State::kRotating);
+  EXPECT_EQ(r.back().method, Method::kContour);
+  EXPECT_NEAR(r.back().marker_angle, 4.0 * kDeg, 0.3 * kDeg);
+  // The dots' masks inside the imprint turn with the gel and pull the registration back a little (~5% here).
+  EXPECT_NEAR(r.back().angle, 12.0 * kDeg, 1.0 * kDeg);
 }
 
 TEST(Detector, BadInputIsReportedAndDropped)

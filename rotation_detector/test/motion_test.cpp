@@ -75,6 +75,23 @@ TEST(FitRigid, TooFewPointsIsInvalid)
   EXPECT_FALSE(fitRigid({}, {}).valid);
 }
 
+TEST(RigidAngleSigma, ResidualOverTheSpread)
+{
+  // Four points 10 px from their centroid: var = s^2 * 4 * 100 / (4 * 100)^2, s = the 0.1 px floor when exact.
+  const std::vector<cv::Point2d> from = { { 10, 0 }, { -10, 0 }, { 0, 10 }, { 0, -10 } };
+  std::vector<cv::Point2d> to;
+  for (const auto& p : from)
+    to.push_back(p + cv::Point2d(2, 1));
+  const RigidFit exact = fitRigid(from, to);
+  EXPECT_NEAR(rigidAngleSigma(from, {}, exact), 0.1 / 20.0, 1e-9);
+  // One point off by 1 px: the residual grows and so does the sigma.
+  to[0].y += 1.0;
+  const RigidFit noisy = fitRigid(from, to, {}, 5.0);
+  EXPECT_GT(noisy.residual, 0.1);
+  EXPECT_NEAR(rigidAngleSigma(from, {}, noisy), noisy.residual / 20.0, 1e-3);
+  EXPECT_TRUE(std::isinf(rigidAngleSigma({}, {}, RigidFit())));
+}
+
 TEST(FitCenter, PaperCenterWithinHalfAPixelAndWorksForVerticalMotion)
 {
   std::vector<cv::Point2d> from, to;

@@ -69,10 +69,10 @@ struct DetectorConfig
   double paper_onset_fraction = 0.5;                     ///< paper: share of contact markers over a threshold
 
   int min_contact_markers = 5;                      ///< fewer: the contour method carries the measurement
-  double contour_onset_angle = 1.8 * M_PI / 180.0;  ///< contour method: |angle| that starts ROTATING
+  double contour_onset_angle = 1.0 * M_PI / 180.0;  ///< contour method: |angle| that starts ROTATING
   double slip_margin = 2.0 * M_PI / 180.0;          ///< contour turning this much beyond the markers: rotational slip
   double slip_check_angle = 2.0 * M_PI / 180.0;     ///< markers' |angle| from which the imprint is checked for slip
-  double min_imprint_quality = 0.3;                 ///< coherence of the imprint's edge direction needed to use it
+  double min_imprint_quality = 0.5;                 ///< correlation of the imprint with the stable one to use it
   double stick_depth = 1.0;  ///< spacings inside the contact's rim from which a marker counts fully (rim lags)
   double outlier = 0.12;     ///< share of the spacing beyond which a marker is down-weighted
   MarkerDetectorConfig markers;
@@ -105,6 +105,12 @@ struct Result
   cv::Point2d center_of_rotation;  ///< px
   cv::Point2d translation;         ///< px, mean contact-marker shift since stable contact
   Method method = Method::kNone;
+  // The two measurements behind the angle, for tuning and debugging (rad; a sigma of 0 = not measured).
+  double marker_angle = 0.0;
+  double marker_sigma = 0.0;  ///< standard deviation of marker_angle from the rigid fit's residual
+  double imprint_angle = 0.0;
+  double imprint_sigma = 0.0;    ///< standard deviation of imprint_angle from the registration
+  double imprint_quality = 0.0;  ///< correlation of the imprint with the stable one, 0..1
   int markers_tracked = 0;
   int contact_markers = 0;
   double contact_area = 0.0;   ///< px^2
@@ -166,19 +172,21 @@ private:
   std::vector<cv::Point2d> stable_positions_;
   std::vector<int> contact_ids_;
   std::vector<double> contact_weights_;
-  // The imprint seen in the contact map, at ~160 px wide: at stable contact and now.
+  // The imprint seen in the contact map, at ~160 px wide: registered (rotation and shift, ECC) against the stable
+  // contact's map, so that it follows the object itself, also where the gel slips or few markers lie inside.
   double map_scale_ = 1.0;
   cv::Mat map_small_, map_valid_;
+  cv::Mat stable_map_;                // CV_32F, the contact's box of the map at stable contact
+  cv::Mat imprint_warp_;              // CV_32F 2x3, stable box -> current map, the last registration
+  double imprint_information_ = 0.0;  // per unit noise variance: 1 / var(angle) of the registration
+  double imprint_variance_ = 0.0;     // of the stable map's values over the box
+  double imprint_sigma_ = 0.0;        // rad, of the last registration's angle
   double imprint_angle_ = 0.0;
   bool imprint_tracking_ = false;
   double imprint_quality_ = 0.0;
   bool use_markers_ = true;  // decided at stable contact: enough markers inside, or the contour method
-  bool imprintOrientation(double* angle, double* coherence) const;
   bool trackImprint();
-  double stable_imprint_angle_ = 0.0;
-  static constexpr size_t kImprintFrames = 5;  ///< contact frames whose imprint direction the stable one averages
-  std::vector<double> contact_imprints_;
-  bool imprint_coherent_now_ = false;  ///< this contact frame's imprint direction was coherent (and is the last one)
+  double rotationInformation(const cv::Mat& map) const;
   double stable_area_ = 0.0;
   cv::Point2d stable_centroid_;
 

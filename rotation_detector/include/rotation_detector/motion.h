@@ -34,6 +34,14 @@ struct RigidFit
 RigidFit fitRigid(const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to,
                   const std::vector<double>& weights = {}, double outlier_px = 1.5, int iterations = 4);
 
+/**
+ * Standard deviation (rad) of @p fit's angle: its residual (at least @p min_residual px, the markers' centroid
+ * noise) propagated through the weighted least squares, var = s^2 sum w^2 |a|^2 / (sum w |a|^2)^2 with a the
+ * points about their weighted centroid. Infinite when the fit is invalid.
+ */
+double rigidAngleSigma(const std::vector<cv::Point2d>& from, const std::vector<double>& weights, const RigidFit& fit,
+                       double min_residual = 0.1);
+
 /// The paper's centre of rotation, in the homogeneous form that also works for vertical motion.
 struct CenterFit
 {

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
 
 namespace rotation_detector
 {
@@ -191,7 +192,6 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
       {
         r.state = State::kContact;
         r.contact_stamp = stamp;
-        contact_imprints_.clear();
         contact_frame_count_ = contact_run_;
         last_motion_ = -1.0;
         release_run_ = 0;
@@ -220,18 +220,6 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
         }
       }
       const double motion = n ? sum / n : 0.0;
-      // The imprint's direction over the last frames before stable contact: one frame's is noisy, and its error
-      // would bias every contour angle after it.
-      double imprint = 0.0, coherence = 0.0;
-      imprint_coherent_now_ = imprintOrientation(&imprint, &coherence) && coherence >= config_.min_imprint_quality;
-      if (imprint_coherent_now_)
-      {
-        contact_imprints_.push_back(imprint);
-        if (contact_imprints_.size() > kImprintFrames)
-        {
-          contact_imprints_.erase(contact_imprints_.begin());
-        }
-      }
       const bool steady = last_motion_ >= 0 && motion < config_.stable_motion &&
                           std::abs(motion - last_motion_) < config_.stable_motion;
       last_motion_ = motion;
@@ -434,78 +422,94 @@ void RotationDetector::enterStable(double stamp)
     deep += inside.at<float>(cvRound(p.y), cvRound(p.x)) >= 0.25 * markers_.spacing() ? 1 : 0;
   }
   use_markers_ = deep >= config_.min_contact_markers;
-  // This frame's imprint direction was taken with the contact frames' (kContact, this very frame): the imprint is
-  // followed when it is coherent now, from the axial mean (period pi) over those frames.
-  imprint_tracking_ = imprint_coherent_now_ && !contact_imprints_.empty();
-  if (imprint_tracking_)
+  // The imprint's reference: the map over the contact's box (a margin of a few pixels around it).
+  imprint_tracking_ = false;
+  if (!contact_mask_.empty() && stable_area_ > 0)
   {
-    double c = 0.0, s = 0.0;
-    for (double a : contact_imprints_)
+    const cv::Rect full = cv::boundingRect(contact_mask_);
+    const int margin = 3;
+    const cv::Rect box =
+        cv::Rect(static_cast<int>(full.x * map_scale_) - margin, static_cast<int>(full.y * map_scale_) - margin,
+                 static_cast<int>(full.width * map_scale_) + 2 * margin,
+                 static_cast<int>(full.height * map_scale_) + 2 * margin) &
+        cv::Rect(0, 0, map_small_.cols, map_small_.rows);
+    if (box.width >= 8 && box.height >= 8)
     {
-      c += std::cos(2 * a);
-      s += std::sin(2 * a);
+      stable_map_ = map_small_(box).clone();
+      imprint_warp_ = (cv::Mat_<float>(2, 3) << 1, 0, box.x, 0, 1, box.y);
+      imprint_information_ = rotationInformation(stable_map_);
+      cv::Scalar mean, dev;
+      cv::meanStdDev(stable_map_, mean, dev);
+      imprint_variance_ = dev[0] * dev[0];
+      imprint_tracking_ = imprint_information_ > 0;
     }
-    stable_imprint_angle_ = wrapHalfTurn(0.5 * std::atan2(s, c));
   }
-  contact_imprints_.clear();
   imprint_angle_ = 0.0;
   onset_run_ = 0;
 }
 
-bool RotationDetector::imprintOrientation(double* angle, double* coherence) const
+double RotationDetector::rotationInformation(const cv::Mat& map) const
 {
-  // The dominant direction of the contact map's edges and texture (structure tensor), over the contact's box:
-  // it turns with the object, whatever part of the imprint lies inside the image.
-  cv::Rect box(0, 0, map_small_.cols, map_small_.rows);
-  if (!contact_mask_.empty() && cv::countNonZero(contact_mask_) > 0)
-  {
-    const cv::Rect full = cv::boundingRect(contact_mask_);
-    const int margin = 3;
-    box = cv::Rect(static_cast<int>(full.x * map_scale_) - margin, static_cast<int>(full.y * map_scale_) - margin,
-                   static_cast<int>(full.width * map_scale_) + 2 * margin,
-                   static_cast<int>(full.height * map_scale_) + 2 * margin) &
-          cv::Rect(0, 0, map_small_.cols, map_small_.rows);
-  }
-  if (box.width < 5 || box.height < 5)
-  {
-    return false;
-  }
+  // Fisher information of the angle in the registration (rotation and shift), per unit pixel noise variance:
+  // the Schur complement of the shift in J^T J, with J = [grad . (-y, x), grad] about the box centre. A box of
+  // straight edges or texture holds much of it, a round blob little.
   cv::Mat gx, gy;
-  cv::Sobel(map_small_(box), gx, CV_32F, 1, 0, 3);
-  cv::Sobel(map_small_(box), gy, CV_32F, 0, 1, 3);
-  cv::Mat keep;
-  cv::erode(map_valid_(box), keep, cv::Mat());
-  gx.setTo(0, keep == 0);
-  gy.setTo(0, keep == 0);
-  const double sxx = gx.dot(gx), syy = gy.dot(gy), sxy = gx.dot(gy);
-  const double total = sxx + syy;
-  if (total < 1e-6)
+  cv::Sobel(map, gx, CV_32F, 1, 0, 3, 1.0 / 8);
+  cv::Sobel(map, gy, CV_32F, 0, 1, 3, 1.0 / 8);
+  const double cx = 0.5 * (map.cols - 1), cy = 0.5 * (map.rows - 1);
+  cv::Matx33d f = cv::Matx33d::zeros();
+  for (int y = 1; y < map.rows - 1; ++y)
   {
-    return false;
+    const float* px = gx.ptr<float>(y);
+    const float* py = gy.ptr<float>(y);
+    for (int x = 1; x < map.cols - 1; ++x)
+    {
+      const cv::Vec3d j(-(y - cy) * px[x] + (x - cx) * py[x], px[x], py[x]);
+      f += j * j.t();
+    }
   }
-  *coherence = std::sqrt((sxx - syy) * (sxx - syy) + 4 * sxy * sxy) / total;
-  // Gradients are across the edges: the edges run perpendicular to the tensor's main direction.
-  *angle = wrapHalfTurn(0.5 * std::atan2(2 * sxy, sxx - syy) + M_PI / 2);
-  return true;
+  cv::Matx33d inverse;
+  if (cv::invert(f, inverse, cv::DECOMP_SVD) == 0 || !(inverse(0, 0) > 0))
+  {
+    return 0.0;
+  }
+  // The map is smoothed over k x k pixels before it is downsized: neighbouring pixels share their noise.
+  const double k = std::max(1.0, std::max(3, static_cast<int>(markers_.spacing() * 0.3) | 1) * map_scale_);
+  return 1.0 / (inverse(0, 0) * k * k);
 }
 
 bool RotationDetector::trackImprint()
 {
-  double now = 0.0, coherence = 0.0;
-  // An imprint that is leaving (the object slides out, the contact shrinks) no longer shows its direction.
-  if (cv::countNonZero(contact_mask_) < 0.5 * stable_area_)
+  imprint_quality_ = 0.0;
+  // An imprint that is leaving (the object slides out, the contact shrinks) no longer shows its turn.
+  if (!imprint_tracking_ || cv::countNonZero(contact_mask_) < 0.5 * stable_area_)
   {
-    imprint_quality_ = 0.0;
     return false;
   }
-  if (!imprint_tracking_ || !imprintOrientation(&now, &coherence) || coherence < config_.min_imprint_quality)
+  // Enhanced correlation coefficient (Evangelidis and Psarakis 2008): the rotation and shift that map the stable
+  // imprint onto this frame's, from the last one. Its correlation says whether the imprint is still the same.
+  cv::Mat warp = imprint_warp_.clone();
+  double correlation = 0.0;
+  try
   {
-    imprint_quality_ = 0.0;
+    correlation = cv::findTransformECC(stable_map_, map_small_, warp, cv::MOTION_EUCLIDEAN,
+                                       cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-4),
+                                       cv::noArray(), 3);
+  }
+  catch (const cv::Exception&)
+  {
+    return false;  // did not converge (a flat or vanished imprint)
+  }
+  if (!(correlation >= config_.min_imprint_quality))
+  {
     return false;
   }
-  imprint_quality_ = coherence;
-  // Unwrapped relative to the last estimate (axes have a period of pi).
-  imprint_angle_ += wrapHalfTurn(wrapHalfTurn(now - stable_imprint_angle_) - imprint_angle_);
+  imprint_warp_ = warp;
+  imprint_quality_ = correlation;
+  imprint_angle_ = std::atan2(warp.at<float>(1, 0), warp.at<float>(0, 0));
+  // The residual's share of the map's variance is 1 - rho^2 of the correlation.
+  const double noise = std::max(1e-6, (1.0 - correlation * correlation) * imprint_variance_);
+  imprint_sigma_ = std::sqrt(noise / imprint_information_);
   return true;
 }
 
@@ -533,6 +537,13 @@ void RotationDetector::measure(Result& r, double stamp)
 
   double angle = 0.0;
   bool rotation_seen = false;
+  const bool imprint = trackImprint();
+  if (imprint)
+  {
+    r.imprint_angle = imprint_angle_;
+    r.imprint_sigma = imprint_sigma_;
+    r.imprint_quality = imprint_quality_;
+  }
   if (use_markers_ && r.contact_markers >= 2)
   {
     r.method = Method::kMarkers;
@@ -540,6 +551,8 @@ void RotationDetector::measure(Result& r, double stamp)
     {
       const RigidFit fit = fitRigid(from, to, weights, config_.outlier * spacing);
       angle = fit.angle;
+      r.marker_angle = angle;
+      r.marker_sigma = rigidAngleSigma(from, weights, fit);
       r.center_of_rotation = fit.hasCenter(0.5 * M_PI / 180.0) ? fit.center() : fit.centroid_from;
       const AngleVote vote = voteAngle(from, to, r.center_of_rotation);
       r.direction_confidence =
@@ -577,7 +590,7 @@ void RotationDetector::measure(Result& r, double stamp)
   else
   {
     // Too few markers inside: follow the imprint of the contact region instead.
-    if (trackImprint())
+    if (imprint)
     {
       r.method = Method::kContour;
       angle = imprint_angle_;
@@ -591,15 +604,21 @@ void RotationDetector::measure(Result& r, double stamp)
     }
   }
 
-  // Rotational slip: the object (its imprint) turns on while the gel's markers stay behind. The imprint is
-  // followed from stable contact on; once it has clearly turned further than the markers, it is reported.
-  if (r.method == Method::kMarkers)
+  if (r.method == Method::kMarkers && imprint)
   {
-    if (trackImprint() && std::abs(angle) >= config_.slip_check_angle && (imprint_angle_ > 0) == (angle > 0) &&
+    if (std::abs(angle) >= config_.slip_check_angle && (imprint_angle_ > 0) == (angle > 0) &&
         std::abs(imprint_angle_) - std::abs(angle) > config_.slip_margin)
     {
+      // Rotational slip: the object (its imprint) turns on while the gel's markers stay behind.
       angle = imprint_angle_;
       r.method = Method::kContour;
+    }
+    else if (r.marker_sigma > 0 && std::isfinite(r.marker_sigma))
+    {
+      // Both see the same turn: the markers (whose rim lags) and the imprint (weak on a round, smooth one),
+      // weighted by the inverse of their variances (the rigid estimator only). The onset stays the markers'.
+      const double wm = 1.0 / (r.marker_sigma * r.marker_sigma), wi = 1.0 / (imprint_sigma_ * imprint_sigma_);
+      angle = (wm * angle + wi * imprint_angle_) / (wm + wi);
     }
   }
 

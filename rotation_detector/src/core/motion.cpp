@@ -1,6 +1,7 @@
 #include "rotation_detector/motion.h"
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
@@ -86,6 +87,26 @@ RigidFit fitRigid(const std::vector<cv::Point2d>& from, const std::vector<cv::Po
     fit.inliers = inliers;
   }
   return fit;
+}
+
+double rigidAngleSigma(const std::vector<cv::Point2d>& from, const std::vector<double>& weights, const RigidFit& fit,
+                       double min_residual)
+{
+  double s1 = 0.0, s2 = 0.0;
+  for (size_t i = 0; i < from.size(); ++i)
+  {
+    const double w = i < weights.size() ? weights[i] : 1.0;
+    const cv::Point2d a = from[i] - fit.centroid_from;
+    const double r2 = a.dot(a);
+    s1 += w * r2;
+    s2 += w * w * r2;
+  }
+  if (!fit.valid || s1 <= 1e-9)
+  {
+    return std::numeric_limits<double>::infinity();
+  }
+  const double residual = std::max(min_residual, fit.residual);
+  return residual * std::sqrt(s2) / s1;
 }
 
 CenterFit fitCenter(const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to, double min_motion,

@@ -1,10 +1,12 @@
 // Runs the rotation detector core over the GelSight frames of a bag and prints one CSV line per frame:
 //   frame,stamp,state,unstable,angle,confidence,cor_x,cor_y,tx,ty,method,markers_tracked,contact_markers,
-//   contact_area,onset,ms
+//   contact_area,onset,ms,error,marker_angle,marker_sigma,imprint_angle,imprint_sigma,imprint_quality
 // Usage: rotation_detector_replay BAG|VIDEO [--method rigid|paper] [--topic /gelsight/image_raw] [--fps 25]
-//                                 [--set NAME=VALUE]...
-// A video file (.avi, .mp4, .mkv) is read frame by frame and stamped at --fps. --set changes one threshold of
-// DetectorConfig by its field name (angles in degrees where the name ends in _deg), e.g. --set min_contact_markers=3.
+//                                 [--start FRAME] [--set NAME=VALUE]...
+// A video file (.avi, .mp4, .mkv) is read frame by frame and stamped at --fps. --start skips the frames before
+// FRAME (a recording that begins in contact: start where the gel is free, as a reset before a grasp would). --set
+// changes one threshold of DetectorConfig by its field name (angles in degrees where the name ends in _deg), e.g. --set
+// min_contact_markers=3.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -29,7 +31,8 @@ void printHeader()
 {
   std::printf(
       "frame,stamp,state,unstable,angle,confidence,cor_x,cor_y,tx,ty,method,markers_tracked,"
-      "contact_markers,contact_area,onset,ms,error\n");
+      "contact_markers,contact_area,onset,ms,error,marker_angle,marker_sigma,imprint_angle,imprint_sigma,"
+      "imprint_quality\n");
 }
 
 void printRow(rotation_detector::RotationDetector& detector, const cv::Mat& image, int frame, double stamp)
@@ -37,10 +40,12 @@ void printRow(rotation_detector::RotationDetector& detector, const cv::Mat& imag
   const auto t0 = std::chrono::steady_clock::now();
   const rotation_detector::Result r = detector.process(image, stamp);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("%d,%.6f,%d,%d,%.6f,%.3f,%.2f,%.2f,%.2f,%.2f,%d,%d,%d,%.0f,%.6f,%.3f,%d\n", frame, stamp,
-              static_cast<int>(r.state), r.unstable ? 1 : 0, r.angle, r.direction_confidence, r.center_of_rotation.x,
-              r.center_of_rotation.y, r.translation.x, r.translation.y, static_cast<int>(r.method), r.markers_tracked,
-              r.contact_markers, r.contact_area, r.onset_stamp, ms, static_cast<int>(r.error));
+  std::printf("%d,%.6f,%d,%d,%.6f,%.3f,%.2f,%.2f,%.2f,%.2f,%d,%d,%d,%.0f,%.6f,%.3f,%d,%.6f,%.6f,%.6f,%.6f,%.3f\n",
+              frame, stamp, static_cast<int>(r.state), r.unstable ? 1 : 0, r.angle, r.direction_confidence,
+              r.center_of_rotation.x, r.center_of_rotation.y, r.translation.x, r.translation.y,
+              static_cast<int>(r.method), r.markers_tracked, r.contact_markers, r.contact_area, r.onset_stamp, ms,
+              static_cast<int>(r.error), r.marker_angle, r.marker_sigma, r.imprint_angle, r.imprint_sigma,
+              r.imprint_quality);
 }
 // The thresholds --set can change, by the name the nodelet's parameters use.
 bool setField(rotation_detector::DetectorConfig& c, const std::string& assignment)
@@ -90,11 +95,15 @@ int main(int argc, char** argv)
 {
   if (argc < 2)
   {
-    std::fprintf(stderr, "usage: %s BAG [--method rigid|paper] [--topic TOPIC]\n", argv[0]);
+    std::fprintf(stderr,
+                 "usage: %s BAG|VIDEO [--method rigid|paper] [--topic TOPIC] [--fps FPS] [--start FRAME] "
+                 "[--set NAME=VALUE]...\n",
+                 argv[0]);
     return 2;
   }
   std::string topic = "/gelsight/image_raw";
   double fps = 25.0;
+  int start = 0;
   rotation_detector::DetectorConfig config;
   for (int i = 2; i + 1 < argc; i += 2)
   {
@@ -111,6 +120,10 @@ int main(int argc, char** argv)
     else if (!std::strcmp(argv[i], "--topic"))
     {
       topic = argv[i + 1];
+    }
+    else if (!std::strcmp(argv[i], "--start"))
+    {
+      start = std::atoi(argv[i + 1]);
     }
     else if (!std::strcmp(argv[i], "--fps"))
     {
@@ -153,7 +166,10 @@ int main(int argc, char** argv)
     cv::Mat frame;
     for (int i = 0; video.read(frame); ++i)
     {
-      printRow(detector, frame, i, i / fps);
+      if (i >= start)
+      {
+        printRow(detector, frame, i, i / fps);
+      }
     }
     return 0;
   }
@@ -168,9 +184,7 @@ int main(int argc, char** argv)
     return 1;
   }
   rotation_detector::RotationDetector detector(config);
-  std::printf(
-      "frame,stamp,state,unstable,angle,confidence,cor_x,cor_y,tx,ty,method,markers_tracked,"
-      "contact_markers,contact_area,onset,ms,error\n");
+  printHeader();
   int frame = 0;
   for (const rosbag::MessageInstance& m : rosbag::View(bag, rosbag::TopicQuery(topic)))
   {
@@ -190,7 +204,10 @@ int main(int argc, char** argv)
       ++frame;
       continue;
     }
-    printRow(detector, cv->image, frame, msg->header.stamp.toSec());
+    if (frame >= start)
+    {
+      printRow(detector, cv->image, frame, msg->header.stamp.toSec());
+    }
     ++frame;
   }
   return 0;
