@@ -39,7 +39,7 @@ from typing import Callable, List, Optional
 import numpy as np
 
 from regrasp_actions import geometry
-from regrasp_actions.policy import POLICIES, make_policy
+from regrasp_actions.policy import POLICIES, censored, make_policy
 
 PHASES = ('APPROACH', 'DESCEND', 'CLOSE', 'SETTLE', 'LIFT', 'HOLD', 'PLACE', 'RELEASE', 'RETREAT')
 
@@ -236,9 +236,8 @@ class RegraspEpisode(object):
                     return Outcome(ABORTED, 'no stable grasp in %d attempt(s) (max_attempts); offsets %s mm'
                                    % (self.attempt, ', '.join('%+.1f' % (1000 * o) for o in offsets)),
                                    offsets, angles, self.grasp)
-                # Stopped as soon as it crossed the threshold, the angle's size is censored: only its sign tells.
-                censored = abs(self.peak) < self.s.censored_ratio * target.rotation_threshold
-                offset = policy.next_offset(self.offset, signed, saturated=censored)
+                saturated = censored(self.peak, target.rotation_threshold, self.s.censored_ratio)
+                offset = policy.next_offset(self.offset, signed, saturated=saturated)
                 if offset is None:
                     return Outcome(ABORTED, 'no admissible grasp offset left after %d attempt(s) (the centre of '
                                    'gravity lies beyond the reach of the fingers, or the attempts bracket it '

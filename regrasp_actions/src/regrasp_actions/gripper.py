@@ -27,8 +27,8 @@ _GCL = ('E_SUCCESS E_NOT_AVAILABLE E_NO_SENSOR E_NOT_INITIALIZED E_ALREADY_RUNNI
         'E_CMD_FAILED E_CMD_ABORTED E_INVALID_HANDLE E_NOT_FOUND E_NOT_OPEN E_IO_ERROR E_INVALID_PARAMETER '
         'E_INDEX_OUT_OF_BOUNDS E_CMD_PENDING E_OVERRUN E_RANGE_ERROR E_AXIS_BLOCKED E_FILE_EXISTS').split()
 ERROR_NAMES = dict(enumerate(_GCL))
-HOLD_SETTLE = 0.5  # s the status may take after `grasp` returns to show the part held
 ERROR_NAMES[255] = 'out of range'
+HOLD_SETTLE = 0.5  # s the status may take after `grasp` returns to show the part held
 
 
 class Wsg50Gripper(object):

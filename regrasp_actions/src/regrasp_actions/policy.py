@@ -35,6 +35,13 @@ proposed after it (None: nothing left) and the rule that chose it ('first', 'sec
 POLICIES = ('paper', 'secant')
 
 
+def censored(peak, threshold, ratio=1.5):
+    """True when an unstable attempt's |peak| stayed under ratio x threshold: the lift was stopped as soon as the
+    angle crossed the threshold, so its size says nothing of the distance, only its sign tells (next_offset's
+    ``saturated``)."""
+    return abs(peak) < ratio * threshold
+
+
 def _sign(value):
     return 1.0 if value > 0 else -1.0
 

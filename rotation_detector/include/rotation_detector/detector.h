@@ -180,12 +180,12 @@ private:
   cv::Mat imprint_warp_;              // CV_32F 2x3, stable box -> current map, the last registration
   double imprint_information_ = 0.0;  // per unit noise variance: 1 / var(angle) of the registration
   double imprint_variance_ = 0.0;     // of the stable map's values over the box
-  double imprint_sigma_ = 0.0;        // rad, of the last registration's angle
-  double imprint_angle_ = 0.0;
   bool imprint_tracking_ = false;
-  double imprint_quality_ = 0.0;
   bool use_markers_ = true;  // decided at stable contact: enough markers inside, or the contour method
-  bool trackImprint();
+  /// Registers this frame's imprint; on success fills r.imprint_angle, imprint_sigma and imprint_quality.
+  bool trackImprint(Result& r);
+  /// Box size (px, odd) the contact map is smoothed over.
+  int mapKernel() const;
   double rotationInformation(const cv::Mat& map) const;
   double stable_area_ = 0.0;
   cv::Point2d stable_centroid_;

@@ -324,7 +324,7 @@ void RotationDetector::updateContact(const cv::Mat& bgr, const cv::Mat& dot_mask
   diff_.setTo(0, dots);
   cv::bitwise_not(dots, valid_);
   // Smooth over the valid pixels only, so that masked dots leave no holes.
-  const int k = std::max(3, static_cast<int>(markers_.spacing() * 0.3) | 1);
+  const int k = mapKernel();
   cv::blur(diff_, smooth_, cv::Size(k, k));
   cv::blur(valid_, norm_, cv::Size(k, k));
   cv::Mat smooth_f, norm_f;
@@ -444,7 +444,6 @@ void RotationDetector::enterStable(double stamp)
       imprint_tracking_ = imprint_information_ > 0;
     }
   }
-  imprint_angle_ = 0.0;
   onset_run_ = 0;
 }
 
@@ -474,15 +473,19 @@ double RotationDetector::rotationInformation(const cv::Mat& map) const
     return 0.0;
   }
   // The map is smoothed over k x k pixels before it is downsized: neighbouring pixels share their noise.
-  const double k = std::max(1.0, std::max(3, static_cast<int>(markers_.spacing() * 0.3) | 1) * map_scale_);
+  const double k = std::max(1.0, mapKernel() * map_scale_);
   return 1.0 / (inverse(0, 0) * k * k);
 }
 
-bool RotationDetector::trackImprint()
+int RotationDetector::mapKernel() const
 {
-  imprint_quality_ = 0.0;
+  return std::max(3, static_cast<int>(markers_.spacing() * 0.3) | 1);
+}
+
+bool RotationDetector::trackImprint(Result& r)
+{
   // An imprint that is leaving (the object slides out, the contact shrinks) no longer shows its turn.
-  if (!imprint_tracking_ || cv::countNonZero(contact_mask_) < 0.5 * stable_area_)
+  if (!imprint_tracking_ || r.contact_area < 0.5 * stable_area_)
   {
     return false;
   }
@@ -505,11 +508,11 @@ bool RotationDetector::trackImprint()
     return false;
   }
   imprint_warp_ = warp;
-  imprint_quality_ = correlation;
-  imprint_angle_ = std::atan2(warp.at<float>(1, 0), warp.at<float>(0, 0));
+  r.imprint_quality = correlation;
+  r.imprint_angle = std::atan2(warp.at<float>(1, 0), warp.at<float>(0, 0));
   // The residual's share of the map's variance is 1 - rho^2 of the correlation.
   const double noise = std::max(1e-6, (1.0 - correlation * correlation) * imprint_variance_);
-  imprint_sigma_ = std::sqrt(noise / imprint_information_);
+  r.imprint_sigma = std::sqrt(noise / imprint_information_);
   return true;
 }
 
@@ -538,13 +541,7 @@ void RotationDetector::measure(Result& r, double stamp)
   double angle = 0.0;
   bool rotation_seen = false;
   r.marker_angle = r.marker_sigma = r.imprint_angle = r.imprint_sigma = r.imprint_quality = 0.0;
-  const bool imprint = trackImprint();
-  if (imprint)
-  {
-    r.imprint_angle = imprint_angle_;
-    r.imprint_sigma = imprint_sigma_;
-    r.imprint_quality = imprint_quality_;
-  }
+  const bool imprint = trackImprint(r);
   if (use_markers_ && r.contact_markers >= 2)
   {
     r.method = Method::kMarkers;
@@ -594,7 +591,7 @@ void RotationDetector::measure(Result& r, double stamp)
     if (imprint)
     {
       r.method = Method::kContour;
-      angle = imprint_angle_;
+      angle = r.imprint_angle;
       r.center_of_rotation = stable_centroid_;
       r.direction_confidence = 1.0;
       rotation_seen = std::abs(angle) >= config_.contour_onset_angle;
@@ -607,19 +604,19 @@ void RotationDetector::measure(Result& r, double stamp)
 
   if (r.method == Method::kMarkers && imprint)
   {
-    if (std::abs(angle) >= config_.slip_check_angle && (imprint_angle_ > 0) == (angle > 0) &&
-        std::abs(imprint_angle_) - std::abs(angle) > config_.slip_margin)
+    if (std::abs(angle) >= config_.slip_check_angle && (r.imprint_angle > 0) == (angle > 0) &&
+        std::abs(r.imprint_angle) - std::abs(angle) > config_.slip_margin)
     {
       // Rotational slip: the object (its imprint) turns on while the gel's markers stay behind.
-      angle = imprint_angle_;
+      angle = r.imprint_angle;
       r.method = Method::kContour;
     }
     else if (r.marker_sigma > 0 && std::isfinite(r.marker_sigma))
     {
       // Both see the same turn: the markers (whose rim lags) and the imprint (weak on a round, smooth one),
       // weighted by the inverse of their variances (the rigid estimator only). The onset stays the markers'.
-      const double wm = 1.0 / (r.marker_sigma * r.marker_sigma), wi = 1.0 / (imprint_sigma_ * imprint_sigma_);
-      angle = (wm * angle + wi * imprint_angle_) / (wm + wi);
+      const double wm = 1.0 / (r.marker_sigma * r.marker_sigma), wi = 1.0 / (r.imprint_sigma * r.imprint_sigma);
+      angle = (wm * angle + wi * r.imprint_angle) / (wm + wi);
     }
   }
 
