@@ -128,8 +128,10 @@ private:
     input_diagnostic_ = std::make_unique<diagnostic_updater::TopicDiagnostic>(
         nh.resolveName("points"), *updater_, diagnostic_updater::FrequencyStatusParam(&min_rate_, &max_rate_, 0.1, 10),
         diagnostic_updater::TimeStampStatusParam(-1.0, 5.0));
+    // The updater publishes once its ~diagnostic_period (1 s) has passed since the last time; polled at the same
+    // period, a tick a hair early skipped a whole period (0.5 Hz). Poll it ten times as often.
     diagnostics_timer_ =
-        nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) { updater_->update(); });
+        nh.createWallTimer(ros::WallDuration(0.1), [this](const ros::WallTimerEvent&) { updater_->update(); });
 
     object_publisher_ = nh.advertise<ObjectDimensions>("object", 5);
     marker_publisher_ = pnh.advertise<visualization_msgs::MarkerArray>("markers", 2);
