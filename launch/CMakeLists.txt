@@ -19,4 +19,9 @@ if(CATKIN_ENABLE_TESTING)
   # The whole loop in the simulated lab: object measured, regrasp until the grasp holds, near the hidden centre of
   # gravity.
   add_rostest(test/sim_regrasp.test)
+  # Issue 12: each fault in each phase of an attempt (the driver killed, the stream stopped, a cancel), then a
+  # fresh goal.
+  foreach(_fault cancel gripper arm tactile)
+    add_rostest(test/fault_matrix.test ARGS fault:=${_fault})
+  endforeach()
 endif()

@@ -23,6 +23,7 @@
   <arg name="method" default="rigid" doc="detector: rigid | paper"/>
   <arg name="size_method" default="extent" doc="object_size: extent | paper"/>
   <arg name="rviz" default="false"/>
+  <arg name="server_overrides" default="" doc="YAML of regrasp_server parameters over config/regrasp_server.yaml"/>
 
   <rosparam param="/tactile_sim/object" subst_value="true">
     {shape: $(arg shape), length: $(arg length), width: $(arg width), height: $(arg height), x: $(arg x),
@@ -60,6 +61,7 @@
     <arg name="method" value="$(arg method)"/>
     <arg name="size_method" value="$(arg size_method)"/>
     <arg name="tcp_offset" value="0.15"/>
+    <arg name="server_overrides" value="$(arg server_overrides)"/>
   </include>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find tactile_regrasp)/config/regrasp.rviz"/>

@@ -11,6 +11,7 @@
   <arg name="max_attempts" default="6"/>
   <arg name="tcp_offset" default="0.15" doc="m from tool0 to the point between the fingertips"/>
   <arg name="server_params" default="$(find tactile_regrasp)/config/regrasp_server.yaml"/>
+  <arg name="server_overrides" default="" doc="a second YAML of server parameters loaded over server_params (tests)"/>
   <arg name="kinematics_config" default="" doc="server: UR calibration YAML (ur_calibration); empty = nominal UR5e"/>
   <arg name="detector" default="true"/>
   <arg name="object_size" default="true"/>
@@ -30,6 +31,7 @@
   </include>
   <node if="$(arg server)" pkg="regrasp_actions" type="regrasp_server" name="regrasp_server" output="screen">
     <rosparam command="load" file="$(arg server_params)"/>
+    <rosparam if="$(eval server_overrides != '')" command="load" file="$(arg server_overrides)"/>
     <param name="policy" value="$(arg policy)"/>
     <param name="max_attempts" value="$(arg max_attempts)"/>
     <param name="tcp_offset" value="$(arg tcp_offset)"/>

@@ -18,6 +18,8 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_nosetests(test/test_interfaces.py)
   # The ROS-free policy, UR5e kinematics and grasp geometry.
   catkin_add_nosetests(test/unit)
+  # sim_trials ends its running trial on SIGTERM / SIGINT (one real trial of the simulated lab).
+  catkin_add_nosetests(test/test_sim_trials_signals.py)
   # The server against tactile_sim's fake UR5e and WSG50 and a scripted rotation detector (test/scripted_world.py).
   find_package(rostest REQUIRED)
   add_rostest(test/regrasp_stable.test)

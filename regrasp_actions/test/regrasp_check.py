@@ -270,6 +270,32 @@ class FaultTest(RegraspTestBase):
         self.assertIn('lowered', result.message)
         self.assert_safe()
 
+    def test_5_bad_goals_are_refused_before_any_motion(self):
+        m = self.monitor
+        with m.lock:
+            z_before, samples_before = m.z[-1][1], len(m.z)
+        cases = [('object_length', -0.1, 'object_length is -0.1'), ('object_length', float('nan'), 'nan'),
+                 ('object_length', 1e6, 'object_length is 1000000.0'), ('object_length', 0.005, 'in [0.02, 1] m'),
+                 ('rotation_threshold', -0.1, 'rotation_threshold is -0.1'),
+                 ('rotation_threshold', float('nan'), 'rotation_threshold is nan'), ('max_attempts', 1000, '1000')]
+        for field, value, says in cases:
+            goal = self.goal_in_base_link()
+            setattr(goal, field, value)
+            start = time.time()
+            state, result = self.run_goal(goal, timeout=10.0)
+            self.assertEqual(state, GoalStatus.ABORTED, result.message)
+            self.assertIn(says, result.message)
+            self.assertLess(time.time() - start, 2.0, 'a refused goal must not wait: %s' % result.message)
+            self.assertNotIn('APPROACH', self.phases())
+        goal = self.goal_in_base_link()
+        goal.object_pose.pose.position.x = float('inf')
+        state, result = self.run_goal(goal, timeout=10.0)
+        self.assertEqual(state, GoalStatus.ABORTED, result.message)
+        self.assertIn('not finite', result.message)
+        with m.lock:
+            moved = max(abs(z - z_before) for _, z in m.z[samples_before:])
+        self.assertLess(moved, 1e-6, 'the arm moved for a refused goal')
+
 
 SCENARIOS = {'stable': StableTest, 'unstable': UnstableTest, 'faults': FaultTest}
 

@@ -7,7 +7,7 @@
   grasp offset along the object's axis, from /joint_states by forward kinematics; the sensor sign from the
   GelSight's z axis, `~sensor_z_in_tool`, against the turning axis up x axis): ROTATING when |angle| > 0.3 deg,
   `unstable` when |angle| >= `~threshold`. `~blackout_lift` (m, 0 = off): no messages at all once lifted that far,
-  until the next reset.
+  until the gripper lets go.
 - `rotation_detector/reset` (std_srvs/Trigger): back to NO_CONTACT; re-reads `~cog_offset`, `~slope`,
   `~onset_frames`, `~blackout_lift` so that a test can change the scenario between goals.
 - `/tactile_sim/object_between_fingers` (Float32, mm) at 50 Hz: the object's width while the gripper holds or
@@ -111,6 +111,7 @@ class ScriptedWorld(object):
             msg.header.frame_id = 'gelsight_optical_frame'
             tcp = self._tcp()
             if self.force <= 0:
+                self.blackout = False   # the stream comes back once the object is let go
                 self.holding_frames = 0
                 self.lift_frames = 0
                 self.contact_z = None

@@ -1,7 +1,10 @@
 """Arm adapters for the regrasp episode. Another arm is one more class with the same four methods.
 
 Interface (what `regrasp_actions.episode` calls):
-- ``current_pose()`` -> 4x4 pose of the tool flange (tool0) in the base frame; raises ArmError when unknown.
+- ``health()`` -> '' while the driver is alive (joint states fresher than ``joint_states_timeout``, External
+  Control running), else what is wrong.
+- ``current_pose()`` -> 4x4 pose of the tool flange (tool0) in the base frame; raises ArmError when unknown
+  or stale. ``last_pose()``: the last known one however old (None before the first joint states).
 - ``move_line(pose, speed)`` -> a motion along the straight Cartesian line to ``pose`` (TCP speed in m/s);
   its ``poll()`` is None while it runs, '' on arrival, or the error text. Raises ArmError when it cannot start.
 - ``stop()``: stop at once and hold.
@@ -27,7 +30,8 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from regrasp_actions import trajectory
 from regrasp_actions.episode import ArmError
-from regrasp_actions.ur5e_kinematics import JOINT_NAMES, KinematicsError, Ur5eKinematics, dh_from_joint_origins
+from regrasp_actions.ur5e_kinematics import (JOINT_NAMES, KinematicsError, LineTooLong, Ur5eKinematics,
+                                             dh_from_joint_origins)
 
 ERROR_CODES = {0: 'SUCCESSFUL', -1: 'INVALID_GOAL', -2: 'INVALID_JOINTS', -3: 'OLD_HEADER_TIMESTAMP',
                -4: 'PATH_TOLERANCE_VIOLATED', -5: 'GOAL_TOLERANCE_VIOLATED'}
@@ -102,7 +106,7 @@ class UR5eArm(object):
     def __init__(self, action='/scaled_pos_joint_traj_controller/follow_joint_trajectory',
                  joint_states='/joint_states', program_running='/ur_hardware_interface/robot_program_running',
                  kinematics=None, acceleration=0.25, line_step=0.002, max_joint_step=0.1, joint_speed=0.5,
-                 joint_states_timeout=0.5):
+                 joint_states_timeout=0.5, max_samples=2000):
         self.action = rospy.resolve_name(action)
         self.kin = kinematics or Ur5eKinematics()
         self.acceleration = acceleration
@@ -110,6 +114,7 @@ class UR5eArm(object):
         self.max_joint_step = max_joint_step
         self.joint_speed = joint_speed
         self.joint_states_timeout = joint_states_timeout
+        self.max_samples = max_samples
         self._lock = threading.Lock()
         self._positions = {}
         self._stamp = None
@@ -165,6 +170,29 @@ class UR5eArm(object):
     def current_pose(self):
         return self.kin.forward(self.current_joints())
 
+    def last_pose(self):
+        with self._lock:
+            if self._stamp is None:
+                return None
+            q = [self._positions[n] for n in JOINT_NAMES]
+        return self.kin.forward(np.array(q, dtype=float))
+
+    def health(self):
+        with self._lock:
+            stamp = self._stamp
+        if stamp is None:
+            return 'no joint states of the six UR joints on %s yet' % self.joint_topic
+        age = rospy.get_time() - stamp
+        if age > self.joint_states_timeout:
+            return ('no joint states on %s for %.2f s (limit %.2f s): is the UR driver running?'
+                    % (self.joint_topic, age, self.joint_states_timeout))
+        if not self.program_running:
+            return '%s is false: External Control stopped on the robot' % self.program_topic
+        # One look, no wait (a killed driver drops the result and feedback connections at once).
+        if not self.client.wait_for_server(rospy.Duration(1e-6)):
+            return 'the arm action server %s is not connected; is the UR driver running?' % self.action
+        return ''
+
     def move_line(self, pose, speed):
         if not self.program_running:
             raise ArmError('%s is false: start External Control on the robot' % self.program_topic)
@@ -172,13 +200,16 @@ class UR5eArm(object):
         start = self.kin.forward(q0)
         goal = np.asarray(pose, dtype=float)
         try:
-            path = self.kin.cartesian_line(q0, goal, step=self.line_step, max_joint_step=self.max_joint_step)
+            path = self.kin.cartesian_line(q0, goal, step=self.line_step, max_joint_step=self.max_joint_step,
+                                           max_samples=self.max_samples)
             distance = float(np.linalg.norm(goal[:3, 3] - start[:3, 3]))
             r = start[:3, :3].T.dot(goal[:3, :3])
             angle = math.acos(max(-1.0, min(1.0, (np.trace(r) - 1.0) / 2.0)))
             # A turn counts as the distance the fingertips sweep (0.15 m from the flange).
             length = max(distance, 0.15 * angle)
             times, velocities = trajectory.line_timing(path, length, speed, self.acceleration)
+        except LineTooLong as error:
+            raise ArmError('no motion to tool0 at (%.3f, %.3f, %.3f): %s' % (goal[0, 3], goal[1, 3], goal[2, 3], error))
         except KinematicsError as error:
             # No straight line (singularity, reach): a joint-space move to the IK solution nearest the current joints.
             q_goal = self.kin.nearest(goal, q0)
@@ -190,6 +221,9 @@ class UR5eArm(object):
         return self._send(path, times, velocities)
 
     def _send(self, path, times, velocities):
+        # A goal sent before the connections to a (re)started controller are up would be lost without a word.
+        if not self.client.wait_for_server(rospy.Duration(0.3)):
+            raise ArmError('the arm action server %s is not connected; is the UR driver running?' % self.action)
         msg = JointTrajectory()
         msg.joint_names = list(JOINT_NAMES)
         # The first sample is where the arm is now: the controller starts from its own state.
@@ -208,6 +242,8 @@ class UR5eArm(object):
             return
         motion.stopped = True
         motion.handle.cancel()
+        if self.health():
+            return   # a lost driver confirms nothing: do not wait for it
         deadline = rospy.get_time() + timeout
         while motion.handle.get_comm_state() != CommState.DONE and rospy.get_time() < deadline:
             rospy.sleep(0.002)

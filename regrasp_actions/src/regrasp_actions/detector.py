@@ -1,7 +1,8 @@
 """The rotation detector as the regrasp episode sees it: `rotation_state` frames and the `~reset` service.
 
-Interface: ``reset()``, ``wait_frame(after_seq, timeout)`` -> `episode.Frame` or None, ``latest()``, and
-``missing()`` for the server's start-up check (ready when `rotation_state` publishes or the reset service
+Interface: ``reset()``, ``wait_frame(after_seq, timeout)`` -> `episode.Frame` or None, ``latest()``,
+``health()`` ('' while a frame came within ``blackout_timeout``, else what is wrong), and
+``missing()`` for the server's start-up check (ready when `rotation_state` is fresh and the reset service
 answers). Threading: the subscriber callback runs in a rospy thread and wakes the goal thread through a
 condition variable, so a frame is acted on as soon as it arrives (no polling delay); frames are handed out in order.
 """
@@ -17,10 +18,12 @@ from regrasp_actions.episode import DetectorError, Frame
 
 class RotationMonitor(object):
 
-    def __init__(self, topic='rotation_state', reset_service='rotation_detector/reset', reset_timeout=2.0):
+    def __init__(self, topic='rotation_state', reset_service='rotation_detector/reset', reset_timeout=2.0,
+                 blackout_timeout=0.5):
         self.topic = rospy.resolve_name(topic)
         self.reset_name = rospy.resolve_name(reset_service)
         self.reset_timeout = reset_timeout
+        self.blackout_timeout = blackout_timeout
         self._cond = threading.Condition()
         self._latest = None
         self._recent = collections.deque(maxlen=100)
@@ -36,13 +39,15 @@ class RotationMonitor(object):
             self._cond.notify_all()
 
     def missing(self):
-        if self._latest is not None:
-            return []
+        out = []
         try:
             rospy.wait_for_service(self.reset_name, timeout=0.05)
-            return []
         except rospy.ROSException:
-            return ['rotation detector (no message on %s, no service %s)' % (self.topic, self.reset_name)]
+            out.append('rotation detector reset service %s' % self.reset_name)
+        health = self.health()
+        if health:
+            out.append('rotation detector frames (%s)' % health)
+        return out
 
     def reset(self):
         try:
@@ -52,6 +57,17 @@ class RotationMonitor(object):
             raise DetectorError('detector reset %s failed: %s' % (self.reset_name, error))
         if not response.success:
             raise DetectorError('detector reset %s refused: %s' % (self.reset_name, response.message))
+
+    def health(self):
+        with self._cond:
+            latest = self._latest
+        if latest is None:
+            return 'no rotation_state on %s yet' % self.topic
+        age = rospy.get_time() - latest.time
+        if age > self.blackout_timeout:
+            return ('tactile blackout: no rotation_state on %s for %.2f s (limit %.2f s, blackout_timeout); are the '
+                    'GelSight driver and the rotation detector running?' % (self.topic, age, self.blackout_timeout))
+        return ''
 
     def latest(self):
         with self._cond:

@@ -8,18 +8,23 @@
     Unstable at any point from SETTLE on: stop the arm at once -> PLACE (down to the grasp height)
     -> RELEASE -> RETREAT -> the next offset from the policy.
 
-Safety: a preemption, a driver error (`ArmError`, `GripperError`, `DetectorError`), a tactile blackout (no
-frame for ``blackout_timeout`` s while the object is up) or any exception stops the arm, lowers a lifted
-object back to the grasp height, opens the gripper and ends the goal preempted or aborted with the reason.
-If the object cannot be lowered (the arm refuses to move) the gripper keeps holding it rather than dropping
-it from the air, and the message says so. `run` never raises; it returns exactly one `Outcome`.
+Safety: a preemption, a driver error (`ArmError`, `GripperError`, `DetectorError`), a driver lost (`DriverLost`:
+the arm, the gripper or the tactile stream stops answering, in any phase, looked at every ``POLL_PERIOD`` and
+during every gripper call) or any exception stops the arm, lowers an object that is up back to the grasp
+height, opens the gripper and ends the goal preempted or aborted with the reason. Whether the object is up is
+read from what the arm did (the tool's last known height against the grasp pose, `placed_tolerance`), not from
+the phase. If the object cannot be lowered (the arm refuses to move or its driver is lost) the gripper keeps
+holding it rather than dropping it from the air; if the gripper's driver is lost it is not commanded; the
+message says what was done. A goal only succeeds while all three drivers are alive; one that is not alive at the
+start refuses the goal before any motion. `run` never raises; it returns exactly one `Outcome`.
 
 Injected interfaces (duck-typed; the ROS adapters are `regrasp_actions.arm`, `.gripper`, `.detector`):
 
-- arm: ``current_pose()`` -> 4x4 tool0 pose in the base frame; ``move_line(pose, speed)`` -> a motion
-  started towards ``pose`` along a straight line (raises `ArmError` when it cannot start), whose
-  ``poll()`` returns None while it runs, '' when it arrived, or an error text; ``stop()`` stops at once
-  (cancels the motion, holds).
+- every driver: ``health()`` -> '' while it is alive, else what is wrong (a text naming the topic or call).
+- arm: ``current_pose()`` -> 4x4 tool0 pose in the base frame; ``last_pose()`` -> the last known tool0 pose
+  however old (None if never known); ``move_line(pose, speed)`` -> a motion started towards ``pose`` along
+  a straight line (raises `ArmError` when it cannot start), whose ``poll()`` returns None while it runs, ''
+  when it arrived, or an error text; ``stop()`` stops at once (cancels the motion, holds).
 - gripper: ``open(width)``, ``release(width)`` (mm; block until done), ``grasp(force)`` -> (holding: bool,
   text) (blocks; holding judged from the reported width and force), ``is_holding()``, ``ack()`` (clear a
   fault), ``stop()``; errors raise `GripperError`. A goal that starts with the gripper holding something
@@ -29,10 +34,13 @@ Injected interfaces (duck-typed; the ROS adapters are `regrasp_actions.arm`, `.g
 - clock: ``now()`` (s) and ``sleep(seconds)``; ``preempt_requested()`` -> bool; ``feedback(Feedback)``;
   ``log(level, text)`` with level 'info' | 'warn' | 'error'.
 
-Gripper calls block (the WSG driver's polling mode); preemption is looked at before and after each of them
-and inside every other wait.
+Gripper calls block (the WSG driver's polling mode): the episode runs each in a worker thread and meanwhile
+keeps looking at preemption and at every driver's health, so a loss is noticed within ``POLL_PERIOD`` plus
+the driver's own timeout in every phase (the adapters: 0.5 s by default).
 """
 import math
+import threading
+import traceback
 from dataclasses import dataclass, field
 from typing import Callable, List, Optional
 
@@ -48,7 +56,8 @@ NO_CONTACT, CONTACT, STABLE, ROTATING, TRANSLATING = range(5)
 
 SUCCEEDED, ABORTED, PREEMPTED = 'succeeded', 'aborted', 'preempted'
 
-POLL_PERIOD = 0.01  # s, how often waits look at preemption and at the arm when no frame comes
+POLL_PERIOD = 0.01  # s, how often waits look at preemption, at the drivers and at the arm when no frame comes
+LOWER_ABOVE = 0.0005  # m above the grasp pose from which a held object is lowered before the gripper opens
 
 
 class RegraspError(Exception):
@@ -67,8 +76,15 @@ class DetectorError(RegraspError):
     pass
 
 
-class BlackoutError(DetectorError):
-    pass
+class DriverLost(RegraspError):
+    """A driver stopped answering (``driver``: 'arm', 'gripper' or 'tactile')."""
+
+    def __init__(self, driver, text):
+        RegraspError.__init__(self, text)
+        self.driver = driver
+
+
+DRIVER_LABELS = {'arm': 'arm driver', 'gripper': 'gripper driver', 'tactile': 'tactile stream'}
 
 
 class Preempted(Exception):
@@ -134,12 +150,17 @@ class Settings:
     reset_timeout: float = 2.0
     blackout_timeout: float = 0.5
     censored_ratio: float = 1.5   # a peak under this x the threshold was stopped at it: only its sign is used
+    placed_tolerance: float = 0.003  # m above the grasp pose at which a held object still counts as on the table
+    min_object_length: float = 0.02  # m, goals (or measurements) outside [min, max] are refused
+    max_object_length: float = 1.0
 
     def validate(self):
         """Raises ValueError naming the first bad setting."""
         positive = ('approach_speed', 'descend_speed', 'lift_speed', 'place_speed', 'lift_height', 'tcp_offset',
-                    'force', 'rotation_threshold', 'settle_timeout', 'reset_timeout', 'blackout_timeout')
-        non_negative = ('approach_height', 'extra_lift', 'first_hold', 'final_hold', 'finger_margin', 'censored_ratio')
+                    'force', 'rotation_threshold', 'settle_timeout', 'reset_timeout', 'blackout_timeout',
+                    'min_object_length', 'max_object_length')
+        non_negative = ('approach_height', 'extra_lift', 'first_hold', 'final_hold', 'finger_margin', 'censored_ratio',
+                        'placed_tolerance')
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -160,6 +181,9 @@ class Settings:
             raise ValueError('max_attempts is %r; it must be an integer >= 1' % (self.max_attempts,))
         if not (isinstance(self.reset_frames, int) and self.reset_frames >= 0):
             raise ValueError('reset_frames is %r; it must be an integer >= 0' % (self.reset_frames,))
+        if self.min_object_length > self.max_object_length:
+            raise ValueError('min_object_length (%r m) is larger than max_object_length (%r m)'
+                             % (self.min_object_length, self.max_object_length))
 
 
 @dataclass
@@ -201,7 +225,7 @@ class RegraspEpisode(object):
         self.offset = 0.0
         self.phase = ''
         self.closed = False      # the fingers are (or may be) closed on the object
-        self.lifted = False      # the object may be above the table
+        self.lift_started = False  # a lift was commanded in this attempt (what counts when the height is unknown)
         self.grasp = None        # tool0 pose of the current attempt
         self.peak = 0.0          # detector angle of largest magnitude in this attempt
         self.last = None         # latest frame seen
@@ -214,6 +238,7 @@ class RegraspEpisode(object):
         offsets, angles = [], []
         try:
             self._check_target(target)
+            self._check_drivers()
             if self.gripper.is_holding():
                 raise GripperError('the gripper is holding something already (a previous goal keeps the object up '
                                    'when it succeeds): put it down first; not opening it in the air')
@@ -252,7 +277,10 @@ class RegraspEpisode(object):
         except Exception as error:  # noqa: B902 - every failure must still leave the robot safe
             where = self.phase or 'start'
             status, reason = ABORTED, 'internal error in %s: %s: %s' % (where, type(error).__name__, error)
+            self.log('error', 'traceback of the internal error:\n%s' % traceback.format_exc())
         if self.started:
+            # Said at once (the making safe below may take seconds): when the fault was noticed.
+            self.log('warn' if status == PREEMPTED else 'error', '%s; making the robot safe' % reason)
             if self.attempt > len(offsets):
                 offsets.append(self.offset)
                 angles.append(self._safe_sign(target) * self.peak)
@@ -260,10 +288,13 @@ class RegraspEpisode(object):
         self.log('warn' if status == PREEMPTED else 'error', reason)
         return Outcome(status, reason, offsets, angles, self.grasp)
 
-    @staticmethod
-    def _check_target(target):
-        if not (math.isfinite(target.length) and target.length > 0):
-            raise RegraspError('object length is %r m; it must be > 0' % (target.length,))
+    def _check_target(self, target):
+        low, high = self.s.min_object_length, self.s.max_object_length
+        if not (math.isfinite(target.length) and low <= target.length <= high):
+            raise RegraspError('object length %r m is outside [%g, %g] m (parameters min_object_length, '
+                               'max_object_length): refusing the goal' % (target.length, low, high))
+        if not all(math.isfinite(v) for v in target.position):
+            raise RegraspError('object position %r is not finite' % (tuple(target.position),))
         if not (math.isfinite(target.rotation_threshold) and target.rotation_threshold > 0):
             raise RegraspError('rotation_threshold is %r rad; it must be > 0' % (target.rotation_threshold,))
         if target.max_attempts < 1:
@@ -321,7 +352,7 @@ class RegraspEpisode(object):
             self._enter('SETTLE')
             self._settle(target)
             self._enter('LIFT')
-            self.lifted = True
+            self.lift_started = True
             self.last_frame_time = self.clock.now() if self.last is None else self.last.time
             self._move(geometry.approach_pose(grasp, s.lift_height), s.lift_speed, watch=target)
             self._enter('HOLD')
@@ -331,13 +362,14 @@ class RegraspEpisode(object):
                 self._move(geometry.approach_pose(grasp, s.lift_height + s.extra_lift), s.lift_speed, watch=target)
             self._enter('HOLD')
             self._hold(s.final_hold, target)
+            self._check_drivers()   # a success is only reported while every driver is alive
             return True
         except _Unstable:
             pass
         # Unstable: put it back where it was grasped, let go, and go up again.
         self._enter('PLACE')
         self._move(grasp, s.place_speed)
-        self.lifted = False
+        self.lift_started = False
         self._enter('RELEASE')
         self._gripper(self.gripper.release, s.open_width)
         self.closed = False
@@ -346,7 +378,7 @@ class RegraspEpisode(object):
         return False
 
     def _enter(self, phase):
-        self._check_preempt()
+        self._check()
         self.phase = phase
         self._feedback()
 
@@ -359,15 +391,56 @@ class RegraspEpisode(object):
         if self.preempt_requested():
             raise Preempted()
 
+    def _check(self, preempt=True, arm=True, gripper=True, tactile=True):
+        """Preemption and the drivers' health; raises Preempted or DriverLost."""
+        if preempt:
+            self._check_preempt()
+        self._check_drivers(arm, gripper, tactile)
+
+    def _check_drivers(self, arm=True, gripper=True, tactile=True):
+        for name, device, wanted in (('arm', self.arm, arm), ('gripper', self.gripper, gripper),
+                                     ('tactile', self.detector, tactile)):
+            if not wanted:
+                continue
+            text = device.health()
+            if text:
+                where = ('in %s of attempt %d' % (self.phase, self.attempt) if self.phase
+                         else 'before the goal started (refused, nothing moved)')
+                raise DriverLost(name, '%s lost %s: %s' % (DRIVER_LABELS[name], where, text))
+
+    def _watched(self, call, args, checks):
+        """``call(*args)`` in a worker thread, looking at ``checks`` (keywords of `_check`) meanwhile. A call
+        that outlives a failed check keeps running; the adapter serialises it with the next one."""
+        box = {}
+        done = threading.Event()
+
+        def work():
+            try:
+                box['value'] = call(*args)
+            except BaseException as error:  # noqa: B902 - handed over to the goal thread
+                box['error'] = error
+            finally:
+                done.set()
+        threading.Thread(target=work, name='gripper call', daemon=True).start()
+        while not done.wait(POLL_PERIOD):
+            self._check(**checks)
+        if 'error' in box:
+            raise box['error']
+        return box.get('value')
+
     def _gripper(self, call, *args):
-        self._check_preempt()
-        out = call(*args)
-        self._check_preempt()
+        self._check()
+        try:
+            out = self._watched(call, args, {})
+        except GripperError:
+            self._check_drivers(arm=False, tactile=False)   # a broken connection: the driver is lost
+            raise
+        self._check()
         return out
 
     def _reset_detector(self, target):
         """Reset while the gel is still free, then let the detector take its new reference from a few frames."""
-        self.detector.reset()
+        self._watched(self.detector.reset, (), {})
         self.last = None
         seq = -1
         latest = self.detector.latest()
@@ -376,7 +449,7 @@ class RegraspEpisode(object):
         deadline = self.clock.now() + self.s.reset_timeout
         seen = 0
         while seen < self.s.reset_frames:
-            self._check_preempt()
+            self._check()
             now = self.clock.now()
             if now >= deadline:
                 raise DetectorError('only %d of %d rotation_state frames within %.1f s after the detector reset; is '
@@ -409,7 +482,7 @@ class RegraspEpisode(object):
         deadline = self.clock.now() + self.s.settle_timeout
         seq = self.last.seq if self.last is not None else -1
         while True:
-            self._check_preempt()
+            self._check()
             now = self.clock.now()
             if now >= deadline:
                 state = self.last.state if self.last is not None else None
@@ -431,26 +504,34 @@ class RegraspEpisode(object):
             self._observe(frame, target)
         elif self.clock.now() - self.last_frame_time > self.s.blackout_timeout:
             self.arm.stop()
-            raise BlackoutError('tactile blackout: no rotation_state for %.2f s (limit %.2f s) in %s of attempt %d'
-                                % (self.clock.now() - self.last_frame_time, self.s.blackout_timeout, self.phase,
-                                   self.attempt))
+            raise DriverLost('tactile', '%s lost in %s of attempt %d: tactile blackout: no rotation_state for %.2f s '
+                             '(limit %.2f s)' % (DRIVER_LABELS['tactile'], self.phase, self.attempt,
+                                                 self.clock.now() - self.last_frame_time, self.s.blackout_timeout))
 
     def _hold(self, duration, target):
         end = self.clock.now() + duration
         while True:
-            self._check_preempt()
+            self._check()
             now = self.clock.now()
             if now >= end:
                 return
             self._watch_once(target, min(POLL_PERIOD, end - now))
 
-    def _move(self, pose, speed, watch=None, check_preempt=True):
-        """Move along a straight line and wait for it; with ``watch`` (the target) watch the tactile frames."""
-        motion = self.arm.move_line(pose, speed)
+    def _move(self, pose, speed, watch=None, safing=False):
+        """Move along a straight line and wait for it; with ``watch`` (the target) watch the tactile frames.
+        ``safing``: the lowering after a fault, which looks only at the arm (not at preemption or the others)."""
+        checks = dict(preempt=False, gripper=False, tactile=False) if safing else {}
+        try:
+            motion = self.arm.move_line(pose, speed)
+        except ArmError:
+            self._check_drivers(gripper=False, tactile=False)   # a lost driver is what to report
+            raise
         while True:
-            if check_preempt and self.preempt_requested():
+            try:
+                self._check(**checks)
+            except (Preempted, DriverLost):
                 self.arm.stop()
-                raise Preempted()
+                raise
             result = motion.poll()
             if result is not None:
                 if result:
@@ -462,30 +543,59 @@ class RegraspEpisode(object):
                 self.clock.sleep(POLL_PERIOD)
 
     def _open_now(self):
-        if self.closed:
-            self.gripper.release(self.s.open_width)
-        else:
-            self.gripper.open(self.s.open_width)
+        call = self.gripper.release if self.closed else self.gripper.open
+        self._watched(call, (self.s.open_width,), dict(preempt=False, arm=False, tactile=False))
+
+    def _height(self):
+        """m the tool is above this attempt's grasp pose, from the arm's last known joints (None: unknown)."""
+        pose = self.arm.last_pose()
+        if pose is None or self.grasp is None:
+            return None
+        return float(np.asarray(pose)[2, 3] - self.grasp[2, 3])
+
+    def _held_up(self):
+        """The fingers may hold the object above the table (what the arm did, not the phase)."""
+        if not self.closed or self.grasp is None:
+            return False
+        height = self._height()
+        if height is None:
+            return self.lift_started
+        return height > self.s.placed_tolerance
 
     # ---- safety ---------------------------------------------------------------------------------------------
 
     def _make_safe(self):
-        """Stop, lower what is held, open. Returns a suffix for the message (what was done or could not be)."""
+        """Stop, lower what is held up, open. Returns a suffix for the message (what was done or could not be)."""
         notes = []
+        arm_lost, gripper_lost = self.arm.health(), self.gripper.health()
         try:
             self.arm.stop()
         except Exception as error:  # noqa: B902 - keep going: lowering and opening matter more
             notes.append('arm stop failed: %s' % error)
-        if self.closed and self.lifted and self.grasp is not None:
+        height = self._height()
+        held_up = self._held_up()
+        # With the arm alive a closed grip is always lowered to the grasp height first, however little it rose.
+        if held_up or (self.closed and not arm_lost and height is not None and height > LOWER_ABOVE):
+            up = 'the object %s up' % ('%.0f mm' % (1000 * height) if height is not None else 'possibly')
+            if arm_lost:
+                notes.append('%s and the arm driver lost: the gripper keeps holding it (restart the arm driver, then '
+                             'lower it)' % up)
+                return '; ' + '; '.join(notes)
             try:
                 self.phase = 'PLACE'
                 self._feedback()
-                self._move(self.grasp, self.s.place_speed, check_preempt=False)
-                self.lifted = False
+                self._move(self.grasp, self.s.place_speed, safing=True)
+                self.lift_started = False
                 notes.append('object lowered back to the table')
             except Exception as error:  # noqa: B902
-                notes.append('could not lower the object (%s); the gripper keeps holding it' % error)
-                return '; ' + '; '.join(notes)
+                if self._held_up():
+                    notes.append('could not lower the object (%s); %s: the gripper keeps holding it' % (error, up))
+                    return '; ' + '; '.join(notes)
+                notes.append('object lowered back to the table (%s at the end)' % error)
+        if gripper_lost:
+            notes.append('gripper not opened: its driver is lost (%s)%s' % (
+                gripper_lost, '; it keeps the object on the table between its fingers' if self.closed else ''))
+            return '; ' + '; '.join(notes)
         try:
             self.phase = 'RELEASE'
             self._feedback()

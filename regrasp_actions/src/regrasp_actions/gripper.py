@@ -1,8 +1,15 @@
 """Gripper adapters for the regrasp episode. Another gripper is one more class with the same methods.
 
 Interface (what `regrasp_actions.episode` calls; widths in mm): ``open(width)``, ``release(width)``,
-``grasp(force)`` -> (holding, text), ``is_holding()``, ``ack()``, ``stop()``, and ``missing()`` (what is
-not ready yet) for the server's start-up check. Errors raise `GripperError` with the driver's code.
+``grasp(force)`` -> (holding, text), ``is_holding()``, ``ack()``, ``stop()``, ``health()`` ('' while the
+driver is alive, else what is wrong), and ``missing()`` (what is not ready yet) for the server's start-up
+check. Errors raise `GripperError` with the driver's code.
+
+Liveness: the real driver (polling mode, one ROS thread) publishes no status while a motion call blocks. So
+between calls the driver is alive while `status` is fresher than ``status_timeout``; during a call, while the
+call has not outlived the motion it commands (110 mm at the call's speed) plus ``call_margin``. A killed driver
+breaks the call's connection at once. Calls are serialised (a lock): one that comes while an abandoned call
+still runs waits for it, up to that call's limit. A missing service fails after ``service_timeout``, not later.
 
 `Wsg50Gripper` uses the services of nalt's wsg_50_driver (polling mode: a motion call blocks until the motion
 ends): `move`, `grasp`, `release` (wsg_50_common/Move, mm and mm/s), `set_force` (Conf, N), `ack`, `stop`
@@ -35,18 +42,23 @@ class Wsg50Gripper(object):
     """WSG50 through wsg_50_driver's services; ``namespace`` is the driver node's name."""
 
     def __init__(self, namespace='/wsg_50_driver', speed=100.0, grasp_speed=50.0, grasp_width=0.0,
-                 min_force=1.0, min_part_width=2.0, call_timeout=10.0, status_timeout=1.0):
+                 min_force=1.0, min_part_width=2.0, service_timeout=0.3, status_timeout=0.5, call_margin=2.0):
         self.ns = rospy.resolve_name(namespace).rstrip('/')
         self.speed = speed
         self.grasp_speed = grasp_speed
         self.grasp_width = grasp_width
         self.min_force = min_force
         self.min_part_width = min_part_width
-        self.call_timeout = call_timeout
+        self.service_timeout = service_timeout
         self.status_timeout = status_timeout
+        self.call_margin = call_margin
         self._cond = threading.Condition()
         self._status = None
         self._status_count = 0
+        self._status_time = None     # rospy time of the last status, or of the end of the last call if later
+        self._busy = None            # (service name, start, limit) of the call in progress
+        self._broken = ''            # why the last call found the driver gone; cleared by the next status
+        self._call_lock = threading.Lock()
         self.names = {name: '%s/%s' % (self.ns, name) for name in ('move', 'grasp', 'release', 'set_force', 'ack',
                                                                    'stop')}
         self.status_topic = '%s/status' % self.ns
@@ -58,7 +70,33 @@ class Wsg50Gripper(object):
         with self._cond:
             self._status = msg
             self._status_count += 1
+            self._status_time = rospy.get_time()
+            self._broken = ''
             self._cond.notify_all()
+
+    def health(self):
+        now = rospy.get_time()
+        with self._cond:
+            busy, since, broken = self._busy, self._status_time, self._broken
+        if broken:
+            return broken
+        if busy is not None:
+            name, start, limit = busy
+            if now - start > limit:
+                return ('%s has not returned after %.1f s (limit %.1f s: the motion plus call_margin); is '
+                        'wsg_50_driver hung?' % (name, now - start, limit))
+            return ''
+        if since is None:
+            return 'no gripper status on %s yet' % self.status_topic
+        if now - since > self.status_timeout:
+            return ('no gripper status on %s for %.2f s (limit %.2f s): is wsg_50_driver running (status at '
+                    '>= 5 Hz: its `rate`)?' % (self.status_topic, now - since, self.status_timeout))
+        return ''
+
+    def _limit(self, args):
+        """s a call may take: the longest motion at its speed (Move: width, speed) plus the margin."""
+        speed = args[1] if len(args) == 2 and args[1] > 0 else None
+        return (110.0 / speed if speed else 0.0) + self.call_margin
 
     def missing(self):
         out = []
@@ -72,19 +110,46 @@ class Wsg50Gripper(object):
         return out
 
     def _call(self, name, *args):
+        service = self.names[name]
+        limit = self._limit(args)
+        with self._cond:
+            busy = self._busy
+        wait = max(0.0, busy[2] - (rospy.get_time() - busy[1])) if busy is not None else 0.0
+        if not self._call_lock.acquire(timeout=wait + self.service_timeout):
+            raise GripperError('%s%s not sent: the gripper is still busy with %s' % (
+                service, _args(args), busy[0] if busy else 'another call'))
         try:
-            rospy.wait_for_service(self.names[name], timeout=self.call_timeout)
-            response = self.proxies[name](*args)
-        except rospy.ROSException as error:
-            raise GripperError('%s is not available: %s' % (self.names[name], error))
-        except rospy.ServiceException as error:
-            # The driver returns false on a rejected command (its code is in its log and the text, if any).
-            raise GripperError('%s%s failed: %s' % (self.names[name], _args(args), error))
+            with self._cond:
+                self._busy = (service, rospy.get_time(), limit)
+            try:
+                rospy.wait_for_service(service, timeout=self.service_timeout)
+                response = self.proxies[name](*args)
+            except rospy.ROSException as error:
+                text = '%s is not available (is wsg_50_driver running?): %s' % (service, error)
+                self._set_broken(text)
+                raise GripperError(text)
+            except rospy.ServiceException as error:
+                # The driver returns false on a rejected command (its code is in its log and the text, if any);
+                # a driver that dies during the call breaks its connection ("transport error").
+                text = '%s%s failed: %s' % (service, _args(args), error)
+                if 'transport error' in str(error) or 'unable to connect' in str(error):
+                    self._set_broken(text)
+                raise GripperError(text)
+        finally:
+            with self._cond:
+                self._busy = None
+                if self._status_time is not None:
+                    self._status_time = max(self._status_time, rospy.get_time())
+            self._call_lock.release()
         code = getattr(response, 'error', 0)
         if code != 0:
             raise GripperError('%s%s answered error %d (%s)' % (self.names[name], _args(args), code,
                                                                 ERROR_NAMES.get(code, 'unknown')))
         return response
+
+    def _set_broken(self, text):
+        with self._cond:
+            self._broken = text
 
     def _fresh_status(self):
         """The first status message received after now (the motion call has returned), or the latest one."""

@@ -11,6 +11,7 @@ latest messages (the detector adapter also wakes the goal thread).
 """
 import math
 import threading
+import traceback
 
 import actionlib
 import numpy as np
@@ -83,6 +84,9 @@ def read_settings():
         reset_frames=_number('reset_frames', d.reset_frames, 0, 100, integer=True),
         reset_timeout=_number('reset_timeout', d.reset_timeout, 0.0, 60.0, low_open=True),
         blackout_timeout=_number('blackout_timeout', d.blackout_timeout, 0.0, 10.0, low_open=True),
+        placed_tolerance=_number('placed_tolerance', d.placed_tolerance, 0.0, 0.05),
+        min_object_length=_number('min_object_length', d.min_object_length, 0.0, 2.0, low_open=True),
+        max_object_length=_number('max_object_length', d.max_object_length, 0.0, 2.0, low_open=True),
     )
     sign = _number('direction_sign', 0, -1, 1, integer=True)
     kin = rospy.get_param('~kinematics_config', '')
@@ -109,6 +113,10 @@ def read_settings():
         min_part_width=_number('min_part_width', 2.0, 0.0, 110.0),
         transform_timeout=_number('transform_timeout', 2.0, 0.0, 60.0),
         object_timeout=_number('object_timeout', 2.0, 0.0, 60.0),
+        object_max_age=_number('object_max_age', 5.0, 0.0, 3600.0, low_open=True),
+        joint_states_timeout=_number('joint_states_timeout', 0.5, 0.0, 10.0, low_open=True),
+        gripper_status_timeout=_number('gripper_status_timeout', 0.5, 0.0, 10.0, low_open=True),
+        gripper_call_margin=_number('gripper_call_margin', 2.0, 0.0, 60.0, low_open=True),
     )
     try:
         s.validate()
@@ -147,12 +155,17 @@ class RegraspServer(object):
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.arm = UR5eArm(params['trajectory_action'], params['joint_states_topic'],
-                           params['program_running_topic'], params['kinematics'], params['acceleration'])
+                           params['program_running_topic'], params['kinematics'], params['acceleration'],
+                           joint_states_timeout=params['joint_states_timeout'])
         self.gripper = Wsg50Gripper(params['gripper_namespace'], params['gripper_speed'], params['grasp_speed'],
-                                    params['grasp_width'], params['min_grasp_force'], params['min_part_width'])
-        self.detector = RotationMonitor('rotation_state', params['detector_reset_service'], settings.reset_timeout)
+                                    params['grasp_width'], params['min_grasp_force'], params['min_part_width'],
+                                    status_timeout=params['gripper_status_timeout'],
+                                    call_margin=params['gripper_call_margin'])
+        self.detector = RotationMonitor('rotation_state', params['detector_reset_service'], settings.reset_timeout,
+                                        settings.blackout_timeout)
         self._object_lock = threading.Lock()
         self._object = None
+        self._object_time = None
         self.object_topic = rospy.resolve_name('object')
         rospy.Subscriber(self.object_topic, ObjectDimensions, self._on_object, queue_size=1)
         self._feedback = RegraspFeedback()
@@ -162,7 +175,7 @@ class RegraspServer(object):
 
     def _on_object(self, msg):
         with self._object_lock:
-            self._object = msg
+            self._object, self._object_time = msg, rospy.get_time()
 
     # ---- start-up ---------------------------------------------------------------------------------------
 
@@ -192,7 +205,7 @@ class RegraspServer(object):
         try:
             self._execute(goal)
         except Exception as error:  # noqa: B902 - exactly one terminal state whatever happens
-            rospy.logerr('regrasp: unexpected error: %s', error)
+            rospy.logerr('regrasp: unexpected error: %s\n%s', error, traceback.format_exc())
             if self.server.is_active():
                 self._result = RegraspResult(success=False, message='internal error: %s' % error)
                 self.server.set_aborted(self._result, self._result.message)
@@ -253,35 +266,64 @@ class RegraspServer(object):
                 ' (frames missing from tf: %s)' % ', '.join(missing) if missing else '', error))
 
     def _latest_object(self):
+        """The latest `object` message received within object_max_age s, waiting up to object_timeout s for one;
+        GoalError when none comes (an old measurement may describe an object that has moved since)."""
         deadline = rospy.get_time() + self.p['object_timeout']
         while True:
             with self._object_lock:
-                msg = self._object
-            if msg is not None or rospy.get_time() >= deadline or rospy.is_shutdown():
+                msg, stamp = self._object, self._object_time
+            now = rospy.get_time()
+            if msg is not None and now - stamp <= self.p['object_max_age']:
                 return msg
+            if now >= deadline or rospy.is_shutdown():
+                if msg is None:
+                    raise GoalError('the goal needs the `object` message (empty object_pose frame_id or '
+                                    'object_length 0) and none arrived on %s within %.1f s; is object_size running?'
+                                    % (self.object_topic, self.p['object_timeout']))
+                raise GoalError('the latest `object` message on %s is %.1f s old (object_max_age %.1f s) and no newer '
+                                'one came within %.1f s; is object_size running?'
+                                % (self.object_topic, now - stamp, self.p['object_max_age'],
+                                   self.p['object_timeout']))
             rospy.sleep(0.05)
+
+    def _check_goal(self, goal):
+        """Refuses goal fields that no planner means (a planner bug): 0 means "the default", nothing else does."""
+        length, threshold = goal.object_length, goal.rotation_threshold
+        low, high = self.settings.min_object_length, self.settings.max_object_length
+        if not (length == 0 or (math.isfinite(length) and low <= length <= high)):
+            raise GoalError('goal object_length is %r m; it must be 0 (take the measured length) or in [%g, %g] m '
+                            '(parameters min_object_length, max_object_length)' % (length, low, high))
+        if not (threshold == 0 or (math.isfinite(threshold) and 0 < threshold <= math.pi / 2)):
+            raise GoalError('goal rotation_threshold is %r rad; it must be 0 (the server\'s %.4f) or in (0, pi/2]'
+                            % (threshold, self.settings.rotation_threshold))
+        if goal.max_attempts > 100:
+            raise GoalError('goal max_attempts is %d; it must be 0 (the server\'s %d) or in [1, 100]'
+                            % (goal.max_attempts, self.settings.max_attempts))
+        p, q = goal.object_pose.pose.position, goal.object_pose.pose.orientation
+        if goal.object_pose.header.frame_id and not all(
+                math.isfinite(v) for v in (p.x, p.y, p.z, q.x, q.y, q.z, q.w)):
+            raise GoalError('goal object_pose is not finite: position (%r, %r, %r), orientation (%r, %r, %r, %r)'
+                            % (p.x, p.y, p.z, q.x, q.y, q.z, q.w))
 
     def _target(self, goal):
         base = self.p['base_frame']
+        self._check_goal(goal)
         obj = None
-        if not goal.object_pose.header.frame_id or goal.object_length <= 0:
+        if not goal.object_pose.header.frame_id or goal.object_length == 0:
             obj = self._latest_object()
         if goal.object_pose.header.frame_id:
             frame, pose = goal.object_pose.header.frame_id, goal.object_pose.pose
         else:
-            if obj is None:
-                raise GoalError('object_pose has no frame_id and no `object` message arrived on %s within %.1f s'
-                                % (self.object_topic, self.p['object_timeout']))
             if not obj.header.frame_id:
                 raise GoalError('the `object` message on %s has no header.frame_id' % self.object_topic)
             frame, pose = obj.header.frame_id, obj.pose
         if goal.object_length > 0:
             length = float(goal.object_length)
-        elif obj is not None and obj.length > 0:
+        elif math.isfinite(obj.length) and obj.length > 0:
             length = float(obj.length)
         else:
-            raise GoalError('object_length is 0 and no `object` message with a length arrived on %s within %.1f s'
-                            % (self.object_topic, self.p['object_timeout']))
+            raise GoalError('object_length is 0 and the `object` message on %s has length %r m; it must be > 0'
+                            % (self.object_topic, obj.length))
         try:
             pose_in_frame = pose_to_matrix(pose)
         except ValueError as error:

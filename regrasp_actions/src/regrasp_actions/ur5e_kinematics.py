@@ -57,6 +57,10 @@ class KinematicsError(ValueError):
     """No joint path for a requested motion; the message says where and why."""
 
 
+class LineTooLong(ValueError):
+    """A straight line that would need more samples than allowed (no line within reach is that long)."""
+
+
 def wrap(angle):
     """Angle(s) wrapped to [-pi, pi)."""
     return (np.asarray(angle, dtype=float) + math.pi) % (2 * math.pi) - math.pi
@@ -312,14 +316,16 @@ class Ur5eKinematics(object):
 
     # Straight lines -------------------------------------------------------------------------------------
 
-    def cartesian_line(self, q_start, pose_goal, step=0.005, max_joint_step=0.1, rotation_step=math.radians(2.0)):
+    def cartesian_line(self, q_start, pose_goal, step=0.005, max_joint_step=0.1, rotation_step=math.radians(2.0),
+                       max_samples=2000):
         """Joint vectors along the straight Cartesian line from forward(q_start) to ``pose_goal`` (base_link).
 
         The position is interpolated linearly and the orientation by slerp, in n equal fractions where n
         keeps each sample within ``step`` m and ``rotation_step`` rad of the last. Each sample is the IK
         solution nearest the previous one. Returns [q_start, ..., q_goal] (n + 1 arrays). Raises
         KinematicsError when a sample has no solution or a joint would move more than ``max_joint_step``
-        rad between two samples (a singularity or a configuration change on the way).
+        rad between two samples (a singularity or a configuration change on the way). Raises ValueError when
+        the line needs more than ``max_samples`` samples (LineTooLong: longer than any line within reach).
         """
         q0 = _vector6(q_start, 'q_start')
         goal = _pose(pose_goal, 'pose_goal')
@@ -329,6 +335,9 @@ class Ur5eKinematics(object):
         distance = float(np.linalg.norm(goal[:3, 3] - start[:3, 3]))
         angle = rotation_angle(start, goal)
         n = max(1, int(math.ceil(distance / step - 1e-9)), int(math.ceil(angle / rotation_step - 1e-9)))
+        if n > max_samples:
+            raise LineTooLong('a line of %.3f m and %.1f deg needs %d samples (limit %d): longer than any line '
+                              'within reach' % (distance, math.degrees(angle), n, max_samples))
         qa, qb = matrix_to_quaternion(start), matrix_to_quaternion(goal)
         path = [q0]
         previous = q0

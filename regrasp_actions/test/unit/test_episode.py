@@ -1,5 +1,7 @@
 """The attempt / episode logic with a fake clock, arm, gripper and detector: every path, no ROS, fast."""
 import math
+import threading
+import time
 import unittest
 
 import numpy as np
@@ -10,6 +12,30 @@ from regrasp_actions import geometry
 FRAME = 0.04          # s, 25 fps
 CENTRE = (0.49, 0.13, 0.3379)
 TCP = 0.15
+LOSS_TIMEOUT = 0.5    # s after a driver's loss until its adapter's health() says so (the ROS adapters' default)
+
+
+class Liveness(object):
+    """A driver that can be lost: ``lose()`` at the clock's time, ``health()`` says so LOSS_TIMEOUT later."""
+
+    def __init__(self, clock, name):
+        self.clock, self.name, self.lost_at = clock, name, None
+        self.broken = False   # a call found the connection broken: the adapter knows at once
+
+    def lose(self):
+        if self.lost_at is None:
+            self.lost_at = self.clock.t
+
+    @property
+    def dead(self):
+        return self.lost_at is not None
+
+    def health(self):
+        if self.broken:
+            return 'the connection broke (fake)'
+        if self.lost_at is not None and self.clock.t - self.lost_at >= LOSS_TIMEOUT:
+            return 'no %s for %.2f s (fake)' % (self.name, self.clock.t - self.lost_at)
+        return ''
 
 
 class FakeClock(object):
@@ -50,6 +76,7 @@ class FakeArm(object):
 
     def __init__(self, clock):
         self.clock = clock
+        self.live = Liveness(clock, 'joint states')
         self.pose = np.eye(4)
         self.pose[:3, :3] = np.diag([1.0, -1.0, -1.0])
         self.pose[:3, 3] = (0.49, 0.13, 0.49)
@@ -61,7 +88,7 @@ class FakeArm(object):
 
     def update(self):
         m = self.motion
-        if m is None:
+        if m is None or self.live.dead:
             return
         pose, f = m.pose_at(self.clock.t)
         self.pose = pose
@@ -74,7 +101,16 @@ class FakeArm(object):
 
     def current_pose(self):
         self.update()
+        if self.live.health():
+            raise ep.ArmError('joint states are stale (fake)')
         return self.pose.copy()
+
+    def last_pose(self):
+        self.update()
+        return self.pose.copy()
+
+    def health(self):
+        return self.live.health()
 
     def move_line(self, pose, speed):
         self.update()
@@ -89,7 +125,7 @@ class FakeArm(object):
 
     def stop(self):
         self.update()
-        if self.motion is not None:
+        if self.motion is not None and not self.live.dead:
             self.stops.append((self.clock.t, self.tcp_z()))
             self.motion.result = 'stopped'
             self.motion = None
@@ -101,6 +137,8 @@ class FakeArm(object):
 class FakeGripper(object):
     def __init__(self, clock, arm):
         self.clock, self.arm = clock, arm
+        self.live = Liveness(clock, 'gripper status')
+        self.calls = []              # names of the calls that reached the gripper
         self.width = 100.0
         self.holding = False
         self.fail_next = None        # name of the next call that fails
@@ -109,6 +147,10 @@ class FakeGripper(object):
         self.holding_since = None
 
     def _call(self, name, duration=0.3):
+        if self.live.dead:
+            self.live.broken = True
+            raise ep.GripperError('wsg_50_driver %s: transport error (fake: the driver is gone)' % name)
+        self.calls.append(name)
         self.clock.t += duration
         if self.fail_next == name:
             self.fail_next = None
@@ -138,6 +180,9 @@ class FakeGripper(object):
     def is_holding(self):
         return self.holding
 
+    def health(self):
+        return self.live.health()
+
     def ack(self):
         pass
 
@@ -160,6 +205,10 @@ class FakeDetector(object):
         self.resets = 0
         self.contact_z = None
         self.lift_frames = 0
+        self.live = Liveness(clock, 'rotation_state')
+
+    def health(self):
+        return self.live.health()
 
     def reset(self):
         self.resets += 1
@@ -194,6 +243,8 @@ class FakeDetector(object):
         return frame
 
     def _blacked_out(self):
+        if self.live.dead:
+            return True
         return (self.blackout_at is not None and self.contact_z is not None
                 and self.arm.tcp_z() - self.contact_z >= self.blackout_at)
 
@@ -231,6 +282,18 @@ class Rig(object):
         self.preempt_phase = preempt_phase
         self.preempt_after_frames = preempt_after_frames
         self.sign = sign
+        self.lose = None          # (driver, phase): that driver is lost when the phase is first entered
+        self.lost_at = None
+
+    def _on_feedback(self, fb):
+        self.feedback.append(fb)
+        if self.lose is not None and self.lost_at is None and fb.phase == self.lose[1]:
+            self.lost_at = self.clock.t
+            {'arm': self.arm, 'gripper': self.gripper, 'tactile': self.detector}[self.lose[0]].live.lose()
+
+    def noticed_after(self):
+        """s from the loss to the episode's first 'making the robot safe' log."""
+        return next(t for level, text, t in self.logs if 'making the robot safe' in text) - self.lost_at
 
     def preempt(self):
         if self.preempt_phase is None:
@@ -241,7 +304,7 @@ class Rig(object):
     def run(self, s=None, length=0.25, max_attempts=5, direction_sign=None):
         s = s or settings()
         e = ep.RegraspEpisode(s, self.arm, self.gripper, self.detector, self.clock, self.preempt,
-                              self.feedback.append, lambda level, text: self.logs.append((level, text)))
+                              self._on_feedback, lambda level, text: self.logs.append((level, text, self.clock.t)))
         sign = direction_sign or (lambda grasp, axis: self.sign)
         target = ep.Target(CENTRE, (0.0, 0.0, 0.0, 1.0), length, math.radians(5.0), max_attempts, sign)
         self.start = self.clock.t
@@ -453,6 +516,143 @@ class EpisodeTest(unittest.TestCase):
         lift_and_hold = [f for f in rig.feedback if f.phase in ('LIFT', 'HOLD')]
         watched = [f for f in rig.detector.frames if f.state >= ep.STABLE]
         self.assertGreater(len(lift_and_hold), 0.8 * len(watched))
+
+
+class DriverLossTest(unittest.TestCase):
+    """Each driver lost in each phase of a two-attempt goal (the first attempt unstable): noticed within the
+    adapter's timeout plus a poll, the goal aborted naming it, the object never left in the air with the
+    gripper open, a lost gripper never commanded, a held-up object kept when the arm is lost."""
+
+    def run_lost(self, driver, phase):
+        rig = Rig(cog=0.05)
+        rig.lose = (driver, phase)
+        out = rig.run(settings(first_hold=1.0, final_hold=1.0))
+        self.assertIsNotNone(rig.lost_at, 'phase %s never entered' % phase)
+        return rig, out
+
+    def assert_never_dropped(self, rig):
+        for z in rig.gripper.release_z:   # the fingers let go of the object only at the table
+            self.assertLess(z - rig.grasp_z(), 0.003 + 1e-9)
+
+    def test_every_driver_in_every_phase(self):
+        for driver in ('arm', 'gripper', 'tactile'):
+            for phase in ep.PHASES:
+                with self.subTest(driver=driver, phase=phase):
+                    rig, out = self.run_lost(driver, phase)
+                    self.assertEqual(out.status, ep.ABORTED, out.message)
+                    # Noticed in the phase of the loss or the next one (CLOSE lasts less than the timeout).
+                    self.assertIn('%s lost in ' % ep.DRIVER_LABELS[driver], out.message)
+                    self.assertLessEqual(rig.noticed_after(), LOSS_TIMEOUT + 2 * FRAME + 1e-6)
+                    self.assert_never_dropped(rig)
+                    up = rig.arm.tcp_z() - rig.grasp_z() > 0.003
+                    if rig.gripper.holding and up:
+                        self.assertEqual(driver, 'arm', 'only a lost arm may leave the object up: %s' % out.message)
+                        self.assertIn('keeps holding', out.message)
+                    elif driver == 'gripper':
+                        self.assertIn('gripper not opened', out.message)
+                        self.assertNotIn('could not open', out.message)   # a lost gripper is not commanded
+                    else:
+                        self.assertFalse(rig.gripper.holding, out.message)
+                        self.assertIn('gripper open', out.message)
+
+    def test_arm_lost_before_the_lift_opens_the_gripper_on_the_table(self):
+        # The object never left the table: opening is safe, and the message must not claim otherwise.
+        for phase in ('CLOSE', 'SETTLE'):
+            with self.subTest(phase=phase):
+                rig, out = self.run_lost('arm', phase)
+                self.assertNotIn('could not lower', out.message)
+                self.assertNotIn('keeps holding', out.message)
+                self.assertFalse(rig.gripper.holding)
+                self.assertAlmostEqual(rig.gripper.release_z[-1], rig.grasp_z(), places=6)
+
+    def test_arm_lost_mid_lift_keeps_holding_and_says_how_high(self):
+        rig = Rig(cog=0.0)
+        original = rig.arm.move_line
+
+        def move_line(pose, speed):
+            motion = original(pose, speed)
+            if rig.feedback and rig.feedback[-1].phase == 'LIFT':
+                rig.lost_at = rig.clock.t + 1.0
+                rig.clock_loss = True
+            return motion
+        rig.arm.move_line = move_line
+        rig.detector_orig = rig.detector.wait_frame
+
+        def wait_frame(after, timeout):
+            if getattr(rig, 'clock_loss', False) and rig.clock.t >= rig.lost_at:
+                rig.arm.live.lose()
+            return rig.detector_orig(after, timeout)
+        rig.detector.wait_frame = wait_frame
+        out = rig.run()
+        self.assertEqual(out.status, ep.ABORTED)
+        self.assertIn('arm driver lost in LIFT', out.message)
+        self.assertIn('keeps holding', out.message)
+        self.assertRegex(out.message, r'the object \d+ mm up')
+        self.assertTrue(rig.gripper.holding)
+        self.assertGreater(rig.arm.tcp_z() - rig.grasp_z(), 0.015)
+
+    def test_no_success_when_the_gripper_is_lost_in_the_last_hold(self):
+        rig = Rig(cog=0.0)
+        holds = []
+
+        def on_feedback(fb, original=rig._on_feedback):
+            original(fb)
+            if fb.phase == 'HOLD' and (not holds or holds[-1] != rig.feedback[-2].phase):
+                holds.append(fb.phase)
+            if rig.lost_at is None and len(holds) == 2 and fb.phase == 'HOLD':
+                rig.lost_at = rig.clock.t
+                rig.gripper.live.lose()
+        rig._on_feedback = on_feedback
+        out = rig.run(settings(first_hold=1.0, final_hold=1.0))
+        self.assertEqual(out.status, ep.ABORTED, out.message)
+        self.assertFalse(out.success)
+        self.assertIn('gripper driver lost in HOLD', out.message)
+        self.assertIn('object lowered back to the table', out.message)
+        self.assertAlmostEqual(rig.arm.tcp_z(), rig.grasp_z(), places=6)
+
+    def test_a_dead_driver_refuses_the_goal_before_any_motion(self):
+        for driver in ('arm', 'gripper', 'tactile'):
+            with self.subTest(driver=driver):
+                rig = Rig(cog=0.0)
+                live = {'arm': rig.arm, 'gripper': rig.gripper, 'tactile': rig.detector}[driver].live
+                live.lose()
+                rig.clock.t += LOSS_TIMEOUT
+                out = rig.run()
+                self.assertEqual(out.status, ep.ABORTED)
+                self.assertIn('before the goal started', out.message)
+                self.assertEqual(rig.arm.motions, 0)
+                self.assertEqual(rig.gripper.calls, [])
+
+    def test_a_hung_gripper_call_is_noticed_and_the_gripper_left_alone(self):
+        rig = Rig(cog=0.0)
+        release = threading.Event()
+
+        def hung_grasp(force):
+            rig.lost_at = rig.clock.t
+            rig.gripper.live.lose()
+            while not release.is_set():      # the fake clock runs on (about in real time) while the call hangs
+                rig.clock.t += 0.001
+                time.sleep(0.001)
+            return True, 'late'
+        rig.gripper.grasp = hung_grasp
+        try:
+            out = rig.run()
+        finally:
+            release.set()
+        self.assertEqual(out.status, ep.ABORTED)
+        self.assertIn('gripper driver lost in CLOSE', out.message)
+        self.assertIn('gripper not opened', out.message)
+        self.assertLessEqual(rig.noticed_after(), LOSS_TIMEOUT + 0.05)
+
+    def test_object_length_outside_the_range_is_refused_before_motion(self):
+        for length in (0.0, -0.1, float('nan'), 1e6, 0.01):
+            with self.subTest(length=length):
+                rig = Rig(cog=0.0)
+                out = rig.run(length=length)
+                self.assertEqual(out.status, ep.ABORTED)
+                self.assertIn('outside [0.02, 1] m', out.message)
+                self.assertEqual(rig.arm.motions, 0)
+                self.assertEqual(rig.gripper.calls, [])
 
 
 if __name__ == '__main__':
