@@ -15,6 +15,9 @@
   </node>
   <node pkg="tactile_sim" type="fake_wsg_driver" name="wsg_50_driver">
     <param name="rate" value="50"/>
+    <!-- As the real driver in polling mode: no status while a motion call blocks (the server must not take the
+         silence for a lost driver). -->
+    <param name="status_during_motion" value="false"/>
     <!-- Not remapped on purpose: its finger joints mix into /joint_states, which the server must ignore. -->
   </node>
   <!-- GelSight on the finger on tool0's -y side, looking along +y: x_gel = -x_tool, y_gel = z_tool (down),

@@ -17,13 +17,14 @@ OBJECT_TOPIC = '/tactile_sim/object_between_fingers'
 TOL = 0.5  # mm
 
 
-class FakeWsgTest(unittest.TestCase):
+class FakeWsgBase(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
         rospy.init_node('fake_wsg_check')
         cls.lock = threading.Lock()
         cls.status = None
+        cls.status_times = []
         cls.moving_history = []
         cls.joint_states = None
         rospy.Subscriber(NS + 'status', Status, cls._on_status)
@@ -46,6 +47,7 @@ class FakeWsgTest(unittest.TestCase):
     def _on_status(cls, msg):
         with cls.lock:
             cls.status = msg
+            cls.status_times.append(time.monotonic())
 
     @classmethod
     def _on_moving(cls, msg):
@@ -83,6 +85,9 @@ class FakeWsgTest(unittest.TestCase):
         self.set_object(float('nan'))
         self.move(110.0, 420.0)
         self.wait_for_width(110.0)
+
+
+class FakeWsgTest(FakeWsgBase):
 
     def test_move_blocks_until_done(self):
         start = time.monotonic()
@@ -211,5 +216,24 @@ class FakeWsgTest(unittest.TestCase):
         self.wait_for_width(110.0)
 
 
+class PollingSilenceTest(FakeWsgBase):
+    """`~status_during_motion` false (fake_wsg.test silent:=true): like the real driver in polling mode, nothing is
+    published while a motion call blocks, and publishing resumes when it returns."""
+
+    def test_silent_while_a_move_blocks(self):
+        with self.lock:
+            self.status_times.clear()
+        start = time.monotonic()
+        self.move(10.0, 100.0)          # 100 mm at 100 mm/s: about 1 s
+        end = time.monotonic()
+        self.wait_for_width(10.0)
+        with self.lock:
+            during = [t for t in self.status_times if start + 0.05 < t < end - 0.05]
+            after = [t for t in self.status_times if t > end]
+        self.assertEqual(during, [], 'status published while the move blocked')
+        self.assertGreater(len(after), 0)
+
+
 if __name__ == '__main__':
-    rostest.rosrun('tactile_sim', 'fake_wsg', FakeWsgTest)
+    silent = rospy.myargv()[1:2] == ['silent']
+    rostest.rosrun('tactile_sim', 'fake_wsg', PollingSilenceTest if silent else FakeWsgTest)

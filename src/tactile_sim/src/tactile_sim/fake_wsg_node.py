@@ -37,6 +37,8 @@ Parameters (private, read at start; a bad value stops the node with a message na
 - `rate` (float, Hz, default 50, range (0, 1000]): publishing rate.
 - `initial_width` (float, mm, default 110, range [0, 110]): finger opening at start.
 - `default_force` (float, N, default 40, range [5, 80]): grasping force until `~set_force`.
+- `status_during_motion` (bool, default true): publish the topics while a motion call blocks. The real driver in
+  polling mode (one ROS thread, a timer) publishes nothing until the call returns: false behaves like it.
 
 Threading: rospy serves every service call in its own thread and the publishing loop runs in the main
 thread; one lock guards the model, another serialises motion calls.
@@ -68,6 +70,10 @@ class FakeWsg50Node(object):
                                     lambda v: wsg50.WIDTH_MIN <= v <= wsg50.WIDTH_MAX, '[0, 110] mm')
         default_force = self._param('default_force', wsg50.FORCE_DEFAULT,
                                     lambda v: wsg50.FORCE_MIN <= v <= wsg50.FORCE_MAX, '[5, 80] N')
+        self.status_during_motion = rospy.get_param('~status_during_motion', True)
+        if not isinstance(self.status_during_motion, bool):
+            raise ValueError('parameter ~status_during_motion = %r is not a bool' % (self.status_during_motion,))
+        self._in_call = False
         self._lock = threading.Lock()
         self._motion_lock = threading.Lock()
         self._object_width = None
@@ -120,6 +126,7 @@ class FakeWsg50Node(object):
             with self._lock:
                 self._advance()
                 cmd = start(self._model)
+                self._in_call = True
             while not cmd.done:
                 if rospy.is_shutdown():
                     raise rospy.ServiceException('%s: node is shutting down' % name)
@@ -128,6 +135,8 @@ class FakeWsg50Node(object):
                     self._advance()
             return cmd
         finally:
+            with self._lock:
+                self._in_call = False
             self._motion_lock.release()
 
     def _reject_if_failed(self, name, args, cmd, rejected_codes):
@@ -203,6 +212,8 @@ class FakeWsg50Node(object):
         """Advance the model and publish status, moving and joint states once."""
         with self._lock:
             self._advance()
+            if self._in_call and not self.status_during_motion:
+                return
             m = self._model
             status = Status(status=m.status, width=m.width, speed=m.speed, acc=m.acc, force=m.force,
                             force_finger0=m.force_finger0, force_finger1=m.force_finger1)
