@@ -8,6 +8,8 @@ add_compile_options(-Wall -Wextra)
 find_package(catkin REQUIRED COMPONENTS camera_info_manager diagnostic_msgs diagnostic_updater image_transport
                                         nodelet pluginlib roscpp sensor_msgs)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+# libjpeg directly, for a JPEG decoder that fails on truncated or corrupt data where OpenCV's only warns.
+find_package(JPEG REQUIRED)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -17,11 +19,12 @@ catkin_package(
   DEPENDS OpenCV
 )
 
-include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS} ${JPEG_INCLUDE_DIRS})
 
 # ROS-free core: sources, crop/resize, backoff. Shared, so the node and the nodelet see one exit status.
-add_library(${PROJECT_NAME}_core SHARED src/core/exit_status.cpp src/core/frame_processing.cpp src/core/frame_source.cpp)
-target_link_libraries(${PROJECT_NAME}_core ${OpenCV_LIBRARIES})
+add_library(${PROJECT_NAME}_core SHARED src/core/exit_status.cpp src/core/frame_processing.cpp src/core/frame_source.cpp
+                                       src/core/image_decoding.cpp)
+target_link_libraries(${PROJECT_NAME}_core ${OpenCV_LIBRARIES} ${JPEG_LIBRARIES})
 
 add_library(${PROJECT_NAME}_nodelet src/nodelet/gelsight_nodelet.cpp)
 target_link_libraries(${PROJECT_NAME}_nodelet ${PROJECT_NAME}_core ${catkin_LIBRARIES} ${OpenCV_LIBRARIES})
@@ -46,7 +49,7 @@ if(CATKIN_ENABLE_TESTING)
   roslaunch_add_file_check(launch)
 
   catkin_add_gtest(${PROJECT_NAME}_core_test test/gtest_main.cpp test/frame_processing_test.cpp
-                   test/frame_source_test.cpp)
+                   test/frame_source_test.cpp test/image_decoding_test.cpp)
   target_link_libraries(${PROJECT_NAME}_core_test ${PROJECT_NAME}_core ${OpenCV_LIBRARIES})
 
   # A synthetic 640x480 MJPG video at 30 fps, made at build time, for the replay rostests.
@@ -69,4 +72,5 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/replay.test ARGS video:=${_video} data_dir:=${TACTILE_SHARED_DATA}
               DEPENDENCIES ${PROJECT_NAME}_test_video ${PROJECT_NAME}_nodelet)
   add_rostest(test/bad_sources.test DEPENDENCIES ${PROJECT_NAME}_test_video ${PROJECT_NAME}_node)
+  add_rostest(test/corrupt_sources.test DEPENDENCIES ${PROJECT_NAME}_node)
 endif()

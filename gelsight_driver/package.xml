@@ -11,6 +11,7 @@
   <depend>diagnostic_msgs</depend>
   <depend>diagnostic_updater</depend>
   <depend>image_transport</depend>
+  <depend>libjpeg</depend>
   <depend>libopencv-dev</depend>
   <depend>nodelet</depend>
   <depend>pluginlib</depend>

@@ -6,24 +6,19 @@ that names them. Live sources that are missing or go away are retried with backo
 /diagnostics, and stream again once they are back. Nothing empty or corrupt is ever published.
 """
 import os
-import signal
 import socket
-import subprocess
 import sys
 import tempfile
 import time
 import unittest
 
-import roslib.packages
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticStatus
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from gelsight_test_tools import Recorder, wait_for  # noqa: E402
+from gelsight_test_tools import Node, Recorder, wait_for  # noqa: E402
 from mjpeg_server import MjpegServer  # noqa: E402
-
-NODE = roslib.packages.find_node('gelsight_driver', 'gelsight_driver_node')[0]
 
 
 def free_port():
@@ -32,33 +27,6 @@ def free_port():
     port = s.getsockname()[1]
     s.close()
     return port
-
-
-class Node(object):
-    """The driver node as a child process, with its output collected in a file."""
-
-    def __init__(self, name, params):
-        self.log = tempfile.NamedTemporaryFile(prefix='gelsight_%s_' % name, suffix='.log', delete=False)
-        args = [NODE, '__name:=' + name, '__ns:=/' + name] + ['_%s:=%s' % kv for kv in params.items()]
-        self.proc = subprocess.Popen(args, stdout=self.log, stderr=subprocess.STDOUT)
-
-    def output(self):
-        with open(self.log.name) as f:
-            return f.read()
-
-    def wait(self, timeout):
-        try:
-            return self.proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            return None
-
-    def interrupt(self, timeout=15.0):
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-        code = self.wait(timeout)
-        if code is None:
-            self.proc.kill()
-        return code
 
 
 class BadSourcesTest(unittest.TestCase):

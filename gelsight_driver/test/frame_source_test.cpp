@@ -5,6 +5,8 @@
 
 #include <cstdio>
 #include <fstream>
+#include <iterator>
+#include <vector>
 #include <stdexcept>
 #include <string>
 
@@ -58,6 +60,103 @@ int drain(gelsight_driver::FrameSource& source, int* bad = nullptr)
     }
   }
   return frames;
+}
+
+/// A textured frame (noise on a gradient, a number): any missing part of it shows.
+cv::Mat texturedFrame(int index, int width = 160, int height = 120)
+{
+  cv::Mat frame(height, width, CV_8UC3);
+  cv::RNG rng(1000 + index);
+  rng.fill(frame, cv::RNG::UNIFORM, cv::Scalar::all(40), cv::Scalar::all(220));
+  return frame;
+}
+
+std::vector<unsigned char> readBytes(const std::string& path)
+{
+  std::ifstream file(path, std::ios::binary);
+  return std::vector<unsigned char>((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+}
+
+void writeBytes(const std::string& path, const std::vector<unsigned char>& bytes, size_t count)
+{
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), count);
+}
+
+/// Every frame @p source yields, and how its replay ended.
+std::vector<cv::Mat> readAll(gelsight_driver::FrameSource& source, ReadStatus* last = nullptr, int* bad = nullptr)
+{
+  std::vector<cv::Mat> frames;
+  cv::Mat frame;
+  std::string error;
+  std::chrono::steady_clock::time_point grabbed;
+  for (int i = 0; i < 10000; ++i)
+  {
+    const ReadStatus status = source.read(frame, error, grabbed);
+    if (status == ReadStatus::kFrame)
+    {
+      frames.push_back(frame.clone());
+      continue;
+    }
+    if (status == ReadStatus::kBadFrame)
+    {
+      if (bad)
+      {
+        ++*bad;
+      }
+      continue;
+    }
+    if (last)
+    {
+      *last = status;
+    }
+    break;
+  }
+  return frames;
+}
+
+/// Writes @p frames frames of texturedFrame() as a video with @p fourcc; false when OpenCV has no such encoder.
+bool writeVideo(const std::string& file, const char* fourcc, int frames)
+{
+  cv::VideoWriter writer(file, cv::VideoWriter::fourcc(fourcc[0], fourcc[1], fourcc[2], fourcc[3]), 25.0,
+                         cv::Size(160, 120));
+  if (!writer.isOpened())
+  {
+    return false;
+  }
+  for (int i = 0; i < frames; ++i)
+  {
+    writer.write(texturedFrame(i));
+  }
+  return true;
+}
+
+/// Replays @p file cut to @p fraction of its size: every frame must be one of the whole file's, in order.
+void expectOnlyWholeFramesFromTruncatedVideo(const std::string& file, double fraction)
+{
+  auto whole = gelsight_driver::makeSource(gelsight_driver::parseSource(file), {});
+  std::string error;
+  ASSERT_TRUE(whole->open(error)) << error;
+  const std::vector<cv::Mat> reference = readAll(*whole);
+  ASSERT_EQ(reference.size(), 30u);
+
+  const std::string cut = file + ".cut.avi";
+  const auto bytes = readBytes(file);
+  writeBytes(cut, bytes, static_cast<size_t>(bytes.size() * fraction));
+  auto source = gelsight_driver::makeSource(gelsight_driver::parseSource(cut), {});
+  ASSERT_TRUE(source->open(error)) << error;
+  EXPECT_EQ(source->frameCount(), 30);
+  ReadStatus last = ReadStatus::kFrame;
+  const std::vector<cv::Mat> frames = readAll(*source, &last);
+  EXPECT_GT(frames.size(), 5u);
+  EXPECT_LT(frames.size(), 30u);
+  for (size_t i = 0; i < frames.size(); ++i)
+  {
+    ASSERT_EQ(frames[i].size(), reference[i].size());
+    EXPECT_EQ(cv::norm(frames[i], reference[i], cv::NORM_INF), 0.0)
+        << "frame " << i << " of " << frames.size() << " is not whole";
+  }
+  // The early end is not the normal end of a replay.
+  EXPECT_NE(last, ReadStatus::kEnd);
 }
 }  // namespace
 
@@ -116,7 +215,7 @@ TEST(VideoFile, ReplaysEveryFrameAndRewinds)
   EXPECT_DOUBLE_EQ(source->nativeFps(), 25.0);
   EXPECT_EQ(source->frameCount(), 12);
   EXPECT_EQ(drain(*source), 12);
-  ASSERT_TRUE(source->rewind());
+  ASSERT_TRUE(source->rewind(error)) << error;
   EXPECT_EQ(drain(*source), 12);
 }
 
@@ -166,6 +265,65 @@ TEST(ImageFolder, NaturalOrderSkipsOtherFilesAndReportsCorruptImages)
   EXPECT_EQ(bad, 1);
 }
 
+TEST(ImageFolder, TruncatedJpegIsNotAFrame)
+{
+  // Bug: cv::imread pads a truncated JPEG with grey and only warns; the driver published it.
+  TempDir dir;
+  std::vector<unsigned char> jpeg;
+  cv::imencode(".jpg", texturedFrame(1), jpeg);
+  cv::imwrite(dir.path() + "/f1.jpg", texturedFrame(1));
+  writeBytes(dir.path() + "/f2.jpg", jpeg, jpeg.size() / 2);
+  auto source = gelsight_driver::makeSource(gelsight_driver::parseSource(dir.path()), {});
+  std::string error;
+  ASSERT_TRUE(source->open(error)) << error;
+  int bad = 0;
+  const auto frames = readAll(*source, nullptr, &bad);
+  EXPECT_EQ(frames.size(), 1u);
+  EXPECT_EQ(bad, 1);
+}
+
+TEST(ImageFolder, CutJpegWithEndMarkerAppendedIsNotAFrame)
+{
+  // A structural check is fooled: the file ends in FF D9 as a whole JPEG does, but half the scan is missing.
+  TempDir dir;
+  std::vector<unsigned char> jpeg;
+  cv::imencode(".jpg", texturedFrame(2), jpeg);
+  std::vector<unsigned char> cut(jpeg.begin(), jpeg.begin() + jpeg.size() / 2);
+  cut.push_back(0xFF);
+  cut.push_back(0xD9);
+  writeBytes(dir.path() + "/f1.jpg", cut, cut.size());
+  cv::imwrite(dir.path() + "/f2.jpg", texturedFrame(3));
+  auto source = gelsight_driver::makeSource(gelsight_driver::parseSource(dir.path()), {});
+  std::string error;
+  ASSERT_TRUE(source->open(error)) << error;
+  int bad = 0;
+  const auto frames = readAll(*source, nullptr, &bad);
+  ASSERT_EQ(frames.size(), 1u);
+  EXPECT_EQ(bad, 1);
+  EXPECT_EQ(cv::norm(frames[0], cv::imread(dir.path() + "/f2.jpg"), cv::NORM_INF), 0.0);
+}
+
+TEST(VideoFile, TruncatedMjpegVideoYieldsOnlyWholeFrames)
+{
+  // Bug: FFmpeg decodes the cut last frame of a truncated MJPG AVI partly, and the replay ended as if complete.
+  TempDir dir;
+  const std::string file = dir.path() + "/mjpg.avi";
+  ASSERT_TRUE(writeVideo(file, "MJPG", 30));
+  expectOnlyWholeFramesFromTruncatedVideo(file, 0.55);
+}
+
+TEST(VideoFile, TruncatedFfv1VideoYieldsOnlyWholeFrames)
+{
+  // Another codec, which the driver cannot check frame by frame: the frame the file ends in is held back.
+  TempDir dir;
+  const std::string file = dir.path() + "/ffv1.avi";
+  if (!writeVideo(file, "FFV1", 30))
+  {
+    GTEST_SKIP() << "this OpenCV cannot write FFV1";
+  }
+  expectOnlyWholeFramesFromTruncatedVideo(file, 0.55);
+}
+
 TEST(ImageFolder, EmptyFolderFailsToOpen)
 {
   TempDir dir;
@@ -184,7 +342,7 @@ TEST(Device, MissingDeviceFailsToOpenAndNamesTheReason)
   cv::Mat frame;
   std::chrono::steady_clock::time_point grabbed;
   EXPECT_EQ(source->read(frame, error, grabbed), ReadStatus::kFailed);
-  EXPECT_FALSE(source->rewind());
+  EXPECT_FALSE(source->rewind(error));
 }
 
 TEST(Backoff, DoublesUpToTheCapAndResets)

@@ -1,9 +1,12 @@
 """Helpers shared by the driver's rostests: load the nodelet into a manager, collect what it publishes."""
+import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 
+import roslib.packages
 import rospkg
 import rospy
 from diagnostic_msgs.msg import DiagnosticArray
@@ -77,3 +80,33 @@ def make_video(path, *args):
     """Runs the package's make_test_video tool (the same one users have)."""
     tool = rospkg.RosPack().get_path('gelsight_driver') + '/scripts/make_test_video'
     subprocess.check_call([sys.executable, tool, path] + [str(a) for a in args])
+
+
+NODE = roslib.packages.find_node('gelsight_driver', 'gelsight_driver_node')[0]
+
+
+class Node(object):
+    """The driver node as a child process, with its output collected in a file."""
+
+    def __init__(self, name, params):
+        self.log = tempfile.NamedTemporaryFile(prefix='gelsight_%s_' % name, suffix='.log', delete=False)
+        args = [NODE, '__name:=' + name, '__ns:=/' + name] + ['_%s:=%s' % kv for kv in params.items()]
+        self.proc = subprocess.Popen(args, stdout=self.log, stderr=subprocess.STDOUT)
+
+    def output(self):
+        with open(self.log.name) as f:
+            return f.read()
+
+    def wait(self, timeout):
+        try:
+            return self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def interrupt(self, timeout=15.0):
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+        code = self.wait(timeout)
+        if code is None:
+            self.proc.kill()
+        return code

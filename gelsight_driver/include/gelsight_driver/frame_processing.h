@@ -35,6 +35,26 @@ enum class FrameError
   kTooSmall,     ///< the crop leaves less than 2x2 pixels
 };
 
+/// True when the mean of @p image over all pixels and channels is below @p level (sensor LEDs off, lens covered,
+/// a camera's blank start-up frames). Never true for @p level <= 0 (the check disabled) or an empty image.
+bool isBlack(const cv::Mat& image, double level);
+
+/**
+ * One source, one frame size: the first frame after reset() sets it, and a frame of another size (a stray image
+ * in a folder, a camera that changed mode) is refused, so that what is published does not change shape.
+ */
+class SizeGuard
+{
+public:
+  /// Forgets the size (the source was reopened).
+  void reset() { size_ = cv::Size(); }
+  /// True when @p size is the source's; otherwise false and @p error says both sizes.
+  bool accept(const cv::Size& size, std::string& error);
+
+private:
+  cv::Size size_;
+};
+
 /// A short English description of @p error.
 const char* toString(FrameError error);
 

@@ -53,10 +53,11 @@ struct CaptureConfig
 /// Outcome of FrameSource::read().
 enum class ReadStatus
 {
-  kFrame,     ///< a decoded frame
-  kBadFrame,  ///< this item could not be decoded (a corrupt image in a folder); the next one may be fine
-  kEnd,       ///< a replayed source has no more frames
-  kFailed,    ///< the device or stream stopped delivering; close and reopen it
+  kFrame,       ///< a decoded frame
+  kBadFrame,    ///< this item did not decode whole (a corrupt or truncated image or video frame); the next may be fine
+  kEnd,         ///< a replayed source has no more frames
+  kEndedEarly,  ///< a replayed source ended before the frames it announced (a truncated video): the pass is over
+  kFailed,      ///< the device or stream stopped delivering; close and reopen it
 };
 
 /**
@@ -73,13 +74,17 @@ public:
   virtual void close() = 0;
 
   /**
-   * Reads the next frame into @p frame; on kBadFrame and kFailed, @p error says what happened.
-   * @p grabbed is when the frame was taken off the device, before decoding (for capture time stamps).
+   * Reads the next frame into @p frame; on kBadFrame, kEndedEarly and kFailed, @p error says what happened and
+   * names the file. Only a frame that decoded whole is returned as kFrame: JPEG data (image files, MJPEG videos
+   * and streams, MJPG cameras) is decoded strictly (decodeJpeg()); from a video of another codec, the frame a
+   * truncated file ends in is held back and dropped. @p grabbed is when the frame was taken off the device,
+   * before decoding (for capture time stamps).
    */
   virtual ReadStatus read(cv::Mat& frame, std::string& error, std::chrono::steady_clock::time_point& grabbed) = 0;
 
-  /// Starts a replayed source again from its first frame (for `~loop`). False for live sources.
-  virtual bool rewind() = 0;
+  /// Starts a replayed source again from its first frame (for `~loop`), reopening a file and listing a folder
+  /// again; false (with the reason in @p error, naming the path) when it has gone, and for live sources.
+  virtual bool rewind(std::string& error) = 0;
 
   /// The source's own frame rate where it knows one (a video container's), else 0.
   virtual double nativeFps() const = 0;

@@ -45,6 +45,38 @@ const char* toString(FrameError error)
   return "unknown error";
 }
 
+bool isBlack(const cv::Mat& image, double level)
+{
+  if (level <= 0.0 || image.empty())
+  {
+    return false;
+  }
+  const cv::Scalar mean = cv::mean(image);
+  double sum = 0.0;
+  for (int c = 0; c < image.channels(); ++c)
+  {
+    sum += mean[c];
+  }
+  return sum / image.channels() < level;
+}
+
+bool SizeGuard::accept(const cv::Size& size, std::string& error)
+{
+  if (size_.empty())
+  {
+    size_ = size;
+  }
+  if (size == size_)
+  {
+    return true;
+  }
+  std::ostringstream text;
+  text << "a " << size.width << "x" << size.height << " frame where the source's frames are " << size_.width << "x"
+       << size_.height;
+  error = text.str();
+  return false;
+}
+
 FramePreprocessor::FramePreprocessor(const PreprocessConfig& config) : config_(config)
 {
   const std::string error = validate(config);

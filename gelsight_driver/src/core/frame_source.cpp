@@ -1,5 +1,7 @@
 #include "gelsight_driver/frame_source.h"
 
+#include "gelsight_driver/image_decoding.h"
+
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -81,9 +83,81 @@ public:
     {
       capture_device_.release();
     }
+    raw_jpeg_ = false;
+    hold_back_ = false;
+    ended_ = false;
+    pending_.release();
+    position_ = 0;
+    delivered_ = 0;
   }
 
   ReadStatus read(cv::Mat& frame, std::string& error, std::chrono::steady_clock::time_point& grabbed) override
+  {
+    if (!hold_back_)
+    {
+      const ReadStatus status = readOne(frame, error, grabbed);
+      delivered_ += status == ReadStatus::kFrame ? 1 : 0;
+      return status;
+    }
+    // A codec the driver cannot check: a frame is handed out once the next one has been read (or the file ends
+    // where its header says), since FFmpeg decodes the frame a truncated file ends in partly and says nothing.
+    if (ended_)
+    {
+      return ReadStatus::kEnd;
+    }
+    if (pending_.empty())
+    {
+      const ReadStatus status = readOne(pending_, error, pending_grabbed_);
+      if (status != ReadStatus::kFrame)
+      {
+        pending_.release();
+        return status;
+      }
+    }
+    cv::Mat next;
+    std::chrono::steady_clock::time_point next_grabbed;
+    const ReadStatus status = readOne(next, error, next_grabbed);
+    if (status == ReadStatus::kBadFrame)
+    {
+      return status;
+    }
+    if (status == ReadStatus::kEndedEarly)
+    {
+      pending_.release();
+      error += "; the frame it ends in may be incomplete and is dropped";
+      return status;
+    }
+    frame = pending_;
+    grabbed = pending_grabbed_;
+    pending_ = next;
+    pending_grabbed_ = next_grabbed;
+    ended_ = status == ReadStatus::kEnd;
+    ++delivered_;
+    return ReadStatus::kFrame;
+  }
+
+  bool rewind(std::string& error) override
+  {
+    // Seeking to frame 0 is unreliable for some codecs; reopening is not.
+    if (spec_.isLive())
+    {
+      error = "a live source cannot be rewound";
+      return false;
+    }
+    if (!open(error))
+    {
+      error = spec_.location + ": " + error;
+      return false;
+    }
+    return true;
+  }
+
+  double nativeFps() const override { return native_fps_; }
+  int frameCount() const override { return frame_count_; }
+
+private:
+  /// One frame off the device or file, decoded; JPEG packets strictly. Tells a premature end from the end.
+  ReadStatus readOne(cv::Mat& frame, std::string& error, std::chrono::steady_clock::time_point& grabbed)
   {
     if (!capture_device_.isOpened())
     {
@@ -91,41 +165,79 @@ public:
       return spec_.isLive() ? ReadStatus::kFailed : ReadStatus::kEnd;
     }
     bool ok = false;
+    cv::Mat data;
     try
     {
       // grab() takes the frame off the device, retrieve() decodes it: stamp in between.
       ok = capture_device_.grab();
       grabbed = std::chrono::steady_clock::now();
-      ok = ok && capture_device_.retrieve(frame);
+      ok = ok && capture_device_.retrieve(data);
     }
     catch (const cv::Exception& e)
     {
       error = e.what();
-      return spec_.isLive() ? ReadStatus::kFailed : ReadStatus::kEnd;
+      if (spec_.isLive())
+      {
+        return ReadStatus::kFailed;
+      }
+      ok = false;
     }
-    if (ok && !frame.empty())
+    if (!ok || data.empty())
     {
+      if (spec_.isLive())
+      {
+        error = "no frame (unplugged, stream ended or read timeout)";
+        return ReadStatus::kFailed;
+      }
+      return endOfFile(error);
+    }
+    ++position_;
+    if (raw_jpeg_ && data.rows == 1 && data.type() == CV_8UC1)
+    {
+      const std::string bad = decodeJpeg(data.ptr<unsigned char>(), data.total(), frame);
+      if (!bad.empty())
+      {
+        error = "frame " + std::to_string(position_) + " of " + spec_.location + ": " + bad;
+        return ReadStatus::kBadFrame;
+      }
       return ReadStatus::kFrame;
     }
-    if (spec_.isLive())
+    frame = data;
+    return ReadStatus::kFrame;
+  }
+
+  /// The file gave no more frames: its end, or (before the count its header announces) a premature end.
+  ReadStatus endOfFile(std::string& error)
+  {
+    const std::string problem = pathProblem(spec_.location);
+    if (frame_count_ > 0 && position_ < frame_count_)
     {
-      error = "no frame (unplugged, stream ended or read timeout)";
-      return ReadStatus::kFailed;
+      error = spec_.location + ": read " + std::to_string(delivered_) + " of the " + std::to_string(frame_count_) +
+              " frames its header announces; the file ends early (" +
+              (problem.empty() ? "truncated, or still being written?" : "it is gone: " + problem) + ")";
+      return ReadStatus::kEndedEarly;
     }
     return ReadStatus::kEnd;
   }
 
-  bool rewind() override
+  /// MJPEG in a file or a stream, or an MJPG camera: ask for the compressed frames and decode them here, strictly.
+  void useRawJpeg(bool device)
   {
-    // Seeking to frame 0 is unreliable for some codecs; reopening is not.
-    std::string error;
-    return !spec_.isLive() && open(error);
+    const int fourcc = static_cast<int>(capture_device_.get(cv::CAP_PROP_FOURCC));
+    std::string tag;
+    for (int i = 0; i < 4; ++i)
+    {
+      tag += static_cast<char>(std::toupper((fourcc >> (8 * i)) & 0xFF));
+    }
+    if (tag != "MJPG" && tag != "MJPE" && tag != "JPEG" && tag != "AVDJ")
+    {
+      return;
+    }
+    // FFmpeg hands out the packets with CAP_PROP_FORMAT -1, V4L2 the buffers without conversion to BGR.
+    raw_jpeg_ =
+        device ? capture_device_.set(cv::CAP_PROP_CONVERT_RGB, 0) : capture_device_.set(cv::CAP_PROP_FORMAT, -1);
   }
 
-  double nativeFps() const override { return native_fps_; }
-  int frameCount() const override { return frame_count_; }
-
-private:
   bool openDevice(std::string& error)
   {
     if (spec_.index < 0)
@@ -160,6 +272,7 @@ private:
     }
     // Latency over smoothness: keep one buffer so a slow consumer gets the newest frame, not an old one.
     capture_device_.set(cv::CAP_PROP_BUFFERSIZE, 1);
+    useRawJpeg(true);
     return true;
   }
 
@@ -189,6 +302,7 @@ private:
       error = "no stream answers at that URL (server down, wrong URL, or not MJPEG/RTSP)";
       return false;
     }
+    useRawJpeg(false);
     return true;
   }
 
@@ -219,6 +333,8 @@ private:
     native_fps_ = (fps >= 1.0 && fps <= 1000.0) ? fps : 0.0;
     const double count = capture_device_.get(cv::CAP_PROP_FRAME_COUNT);
     frame_count_ = count > 0 ? static_cast<int>(count) : 0;
+    useRawJpeg(false);
+    hold_back_ = !raw_jpeg_;
     return true;
   }
 
@@ -227,6 +343,13 @@ private:
   cv::VideoCapture capture_device_;
   double native_fps_ = 0.0;
   int frame_count_ = 0;
+  bool raw_jpeg_ = false;   // frames arrive as JPEG data and are decoded by decodeJpeg()
+  bool hold_back_ = false;  // a file of another codec: one frame is read ahead (see read())
+  bool ended_ = false;      // hold_back_: the file ended where its header said, after pending_
+  cv::Mat pending_;         // hold_back_: the frame read ahead
+  std::chrono::steady_clock::time_point pending_grabbed_;
+  int position_ = 0;   // frames the file or device gave since open()
+  int delivered_ = 0;  // of them, handed out whole by read()
 };
 
 /// A folder of images, replayed in natural name order.
@@ -242,8 +365,9 @@ public:
     open_ = !files_.empty();
     if (!open_)
     {
+      const std::string problem = pathProblem(spec_.location);
       error = isDirectory(spec_.location) ? "the folder holds no image files (png, jpg, bmp, tif, ppm, pgm, webp)"
-                                          : "cannot read the folder";
+                                          : "cannot read the folder" + (problem.empty() ? "" : ": " + problem);
     }
     return open_;
   }
@@ -259,19 +383,25 @@ public:
       return ReadStatus::kEnd;
     }
     const std::string& file = files_[next_++];
-    frame = cv::imread(file, cv::IMREAD_UNCHANGED);
-    if (frame.empty())
+    const std::string problem = pathProblem(file);
+    if (!problem.empty())
     {
-      error = "cannot decode " + file;
+      error = file + " has vanished from the folder (" + problem + ")";
       return ReadStatus::kBadFrame;
     }
-    return ReadStatus::kFrame;
+    error = readImageFile(file, frame);
+    return error.empty() ? ReadStatus::kFrame : ReadStatus::kBadFrame;
   }
 
-  bool rewind() override
+  bool rewind(std::string& error) override
   {
-    next_ = 0;
-    return open_;
+    // List the folder again: files may have come or gone, or the folder itself.
+    if (!open(error))
+    {
+      error = spec_.location + ": " + error;
+      return false;
+    }
+    return true;
   }
 
   double nativeFps() const override { return 0.0; }

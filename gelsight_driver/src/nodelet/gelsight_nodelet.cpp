@@ -5,6 +5,7 @@
  * Threading: one capture thread owns the source and publishes; the nodelet's (single-threaded) callback
  * queue runs only the diagnostics timer. State both touch is behind status_mutex_.
  */
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -117,6 +118,7 @@ private:
     pnh.param("retry_max", retry_max_, 5.0);
     pnh.param("rate_tolerance", rate_tolerance_, 0.2);
     pnh.param("wait_for_subscriber", wait_for_subscriber_, false);
+    pnh.param("black_level", black_level_, 5.0);
 
     if (!(fps_ >= 0.0 && fps_ <= 1000.0))
     {
@@ -142,6 +144,10 @@ private:
     if (!(rate_tolerance_ > 0.0 && rate_tolerance_ < 1.0))
     {
       return fatal("Parameter ~rate_tolerance must be in (0, 1)");
+    }
+    if (!(black_level_ >= 0.0 && black_level_ <= 255.0))
+    {
+      return fatal("Parameter ~black_level must be in [0, 255] (0 = keep all-black frames)");
     }
     if (frame_id_.empty())
     {
@@ -215,7 +221,7 @@ private:
         std::string error;
         if (!source_->open(error))
         {
-          if (!spec_.isLive())
+          if (!spec_.isLive() && !played_)
           {
             fatal("Cannot open " + describe() + ": " + error + ". Check the ~source parameter.");
             return;
@@ -224,11 +230,14 @@ private:
           lost = true;
           const double wait = backoff.next();
           setState("retrying", error);
+          // A looped replay that played before: its file or folder went away; it may come back (a copy, a sync).
           NODELET_ERROR_THROTTLE(10.0, "Cannot open %s: %s. Retrying in %.1f s (attempt %d). %s", describe().c_str(),
                                  error.c_str(), wait, failed_opens,
                                  spec_.kind == SourceKind::kDevice
                                      ? "Is it plugged in? List cameras with `v4l2-ctl --list-devices` and set ~source."
-                                     : "Is the stream server running? Check the URL in ~source.");
+                                 : spec_.isLive()
+                                     ? "Is the stream server running? Check the URL in ~source."
+                                     : "It has vanished during the looped replay: put it back or set ~source.");
           if (!sleepFor(wait))
           {
             return;
@@ -243,6 +252,7 @@ private:
         failed_opens = 0;
         backoff.reset();
         pass_frames = 0;
+        size_guard_.reset();
         const double rate = fps_ > 0 ? fps_ : (source_->nativeFps() > 0 ? source_->nativeFps() : 25.0);
         setExpectedRate(rate);
         period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate));
@@ -289,24 +299,66 @@ private:
       }
       else if (status == ReadStatus::kBadFrame)
       {
-        countRejected();
-        NODELET_WARN_THROTTLE(5.0, "Skipped a frame of %s: %s", describe().c_str(), error.c_str());
+        reject(diagnostic_msgs::DiagnosticStatus::WARN, error, true);
+        NODELET_WARN_THROTTLE(5.0, "Dropped a frame of %s: %s. It is not published; replace the file or check the %s.",
+                              describe().c_str(), error.c_str(),
+                              spec_.isLive() ? "camera's cable and bandwidth" : "source");
       }
-      else if (status == ReadStatus::kEnd)
+      else if (status == ReadStatus::kEnd || status == ReadStatus::kEndedEarly)
       {
-        if (pass_frames == 0)
+        const bool early = status == ReadStatus::kEndedEarly;
+        if (early)
         {
-          fatal("No decodable frame in " + describe() + ". Is it a video (or image folder) OpenCV can read?");
+          reject(diagnostic_msgs::DiagnosticStatus::ERROR, error, false);
+          NODELET_ERROR_THROTTLE(5.0,
+                                 "%s ended early: %s. Only its whole frames were published; re-record or re-copy it.",
+                                 describe().c_str(), error.c_str());
+        }
+        if (pass_frames == 0 && !played_)
+        {
+          fatal("No decodable frame in " + describe() + (early ? " (" + error + ")" : std::string()) +
+                ". Is it a video (or image folder) OpenCV can read?");
           return;
         }
-        if (loop_ && source_->rewind())
+        played_ = true;
+        if (loop_)
         {
+          std::string why;
+          const bool rewound = source_->rewind(why);
+          if (rewound && pass_frames > 0)
+          {
+            pass_frames = 0;
+            continue;
+          }
+          // Gone (or nothing whole in the last pass): retried with backoff, as a camera is.
+          if (!rewound)
+          {
+            reject(diagnostic_msgs::DiagnosticStatus::ERROR, why, false);
+            NODELET_ERROR_THROTTLE(10.0,
+                                   "Cannot rewind %s for the next loop: %s. Retrying; put it back or set ~source.",
+                                   describe().c_str(), why.c_str());
+            setState("retrying", why);
+            source_->close();
+            lost = true;
+            ++failed_opens;
+          }
           pass_frames = 0;
+          if (!sleepFor(backoff.next()))
+          {
+            return;
+          }
           continue;
         }
-        setState("finished");
-        NODELET_INFO("Finished replaying %s (%lu frames); set ~loop to repeat it", describe().c_str(),
-                     static_cast<unsigned long>(pass_frames));
+        if (early)
+        {
+          setState("ended early", error);
+        }
+        else
+        {
+          setState("finished");
+          NODELET_INFO("Finished replaying %s (%lu frames); set ~loop to repeat it", describe().c_str(),
+                       static_cast<unsigned long>(pass_frames));
+        }
         source_->close();
         while (sleepFor(1.0))
         {
@@ -356,15 +408,29 @@ private:
     return true;
   }
 
-  void countRejected()
+  /// Records a dropped frame (@p frame) or a source problem for /diagnostics: @p level for kProblemHold seconds.
+  void reject(uint8_t level, const std::string& cause, bool frame)
   {
     std::lock_guard<std::mutex> lock(status_mutex_);
-    ++rejected_;
+    rejected_ += frame ? 1 : 0;
+    last_problem_ = cause;
+    problem_level_ = level;
+    problem_time_ = Clock::now();
   }
 
   /// Converts and publishes one raw frame; a frame that cannot be converted is dropped, never published.
   bool publishFrame(const cv::Mat& raw, const ros::Time& stamp)
   {
+    std::string wrong_size;
+    if (!size_guard_.accept(raw.size(), wrong_size))
+    {
+      reject(diagnostic_msgs::DiagnosticStatus::WARN, "wrong size: " + wrong_size, true);
+      NODELET_WARN_THROTTLE(5.0,
+                            "Dropped %s from %s; all frames of a source must have one size (remove the stray "
+                            "image, or reopen the camera)",
+                            wrong_size.c_str(), describe().c_str());
+      return false;
+    }
     const cv::Size size = preprocessor_->outputSize(raw.size());
     auto image = boost::make_shared<sensor_msgs::Image>();
     image->header.stamp = stamp;
@@ -380,9 +446,18 @@ private:
     const FrameError error = preprocessor_->process(raw, view);
     if (error != FrameError::kNone || view.data != image->data.data())
     {
-      countRejected();
+      reject(diagnostic_msgs::DiagnosticStatus::WARN, std::string("cannot convert: ") + toString(error), true);
       NODELET_WARN_THROTTLE(5.0, "Dropped a %dx%d frame with %d channels from %s: %s", raw.cols, raw.rows,
                             raw.channels(), describe().c_str(), toString(error));
+      return false;
+    }
+    if (isBlack(view, black_level_))
+    {
+      reject(diagnostic_msgs::DiagnosticStatus::WARN, "all black (mean below ~black_level)", true);
+      NODELET_WARN_THROTTLE(5.0,
+                            "Dropped an all-black frame from %s (mean below ~black_level %.1f): are the "
+                            "sensor's LEDs powered and the lens uncovered?",
+                            describe().c_str(), black_level_);
       return false;
     }
 
@@ -436,6 +511,14 @@ private:
       stat.summaryf(diagnostic_msgs::DiagnosticStatus::ERROR, "%s %s: %s", state_.c_str(), spec_.location.c_str(),
                     last_error_.c_str());
     }
+    // Dropped frames and a source that ended early or vanished stay visible for kProblemHold s after the last one.
+    const double since = std::chrono::duration<double>(Clock::now() - problem_time_).count();
+    if (!last_problem_.empty() && since < kProblemHold)
+    {
+      const std::string message = stat.message + "; " + std::to_string(rejected_) + " frames rejected, last problem " +
+                                  std::to_string(static_cast<int>(since)) + " s ago: " + last_problem_;
+      stat.summary(std::max<uint8_t>(stat.level, problem_level_), message);
+    }
     stat.add("source", spec_.location);
     stat.add("source kind", toString(spec_.kind));
     stat.add("state", state_);
@@ -444,6 +527,7 @@ private:
     stat.add("frames rejected", rejected_);
     stat.add("reconnects", reconnects_);
     stat.add("last error", last_error_);
+    stat.add("last problem", last_problem_);
   }
 
   // Configuration, fixed in onInit().
@@ -459,9 +543,14 @@ private:
   double retry_max_ = 5.0;
   double rate_tolerance_ = 0.2;
   bool wait_for_subscriber_ = false;
+  double black_level_ = 5.0;
+  /// s: how long a dropped frame or a source problem keeps /diagnostics at WARN or ERROR.
+  static constexpr double kProblemHold = 10.0;
 
   // Owned by the capture thread after onInit().
   std::unique_ptr<FrameSource> source_;
+  SizeGuard size_guard_;
+  bool played_ = false;  // a pass published frames: a looped replay's source that vanishes is retried
   image_transport::Publisher image_publisher_;
   ros::Publisher info_publisher_;
   std::unique_ptr<camera_info_manager::CameraInfoManager> info_manager_;
@@ -485,6 +574,9 @@ private:
   uint64_t published_ = 0;
   uint64_t rejected_ = 0;
   uint64_t reconnects_ = 0;
+  std::string last_problem_;
+  uint8_t problem_level_ = diagnostic_msgs::DiagnosticStatus::OK;
+  Clock::time_point problem_time_;
 };
 
 }  // namespace gelsight_driver
