@@ -84,4 +84,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/bad_cloud.test ARGS kind:=no_z DEPENDENCIES ${PROJECT_NAME}_nodelet)
   add_rostest(test/bad_cloud.test ARGS kind:=short_data says:=row_step DEPENDENCIES ${PROJECT_NAME}_nodelet)
   add_rostest(test/bad_cloud.test ARGS kind:=float64 says:=FLOAT32 DEPENDENCIES ${PROJECT_NAME}_nodelet)
+  add_rostest(test/bad_cloud.test ARGS kind:=big_endian says:=is_bigendian DEPENDENCIES ${PROJECT_NAME}_nodelet)
+  add_rostest(test/bad_cloud.test ARGS kind:=no_z interleave:=true expect_none:=false stays:=5
+              DEPENDENCIES ${PROJECT_NAME}_nodelet)
 endif()

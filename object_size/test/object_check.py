@@ -10,6 +10,11 @@ Private parameters:
 - `skip_unless_file` (str, ``): skip the whole test with a message when this file does not exist (real data).
 - `expect_none` (bool, false): expect no object for `timeout` s, and a /diagnostics status of `diagnostic_name`
   at WARN or worse whose message contains `diagnostic_contains`.
+- `diagnostic_level` (int, 1 = WARN): with `expect_none` or `diagnostic_stays`, the level that status must reach.
+- `diagnostic_stays` (float, 0 s): once reached, every such status for this long must stay at that level and
+  contain `diagnostic_contains` (dropped clouds are not hidden by good ones in between).
+- `input_not_ok` (bool, false): the input rate status ("points topic status") must never be OK: dropped clouds
+  are not counted as input.
 """
 import math
 import os
@@ -68,6 +73,8 @@ class ObjectCheck(unittest.TestCase):
         if rospy.get_param('~expect_none', False):
             self.check_none(timeout)
             return
+        if rospy.get_param('~diagnostic_stays', 0.0):
+            self.check_stays(timeout)
         count = int(rospy.get_param('~count', 3))
         self.assertTrue(self.wait_for(lambda: len(self.objects) >= count, timeout),
                         'fewer than %d object messages within %.0f s' % (count, timeout))
@@ -106,18 +113,50 @@ class ObjectCheck(unittest.TestCase):
             self.assertLessEqual(diff, float(rospy.get_param('~yaw_tol', 0.035)),
                                  'axis yaw %.3f rad, expected %.3f (mod pi)' % (yaw, want))
 
-    def check_none(self, timeout):
+    def named(self):
         name = rospy.get_param('~diagnostic_name', 'object_size')
+        return [s for s in self.statuses if name in s.name and 'topic status' not in s.name]
+
+    def check_level(self, timeout):
+        """Waits for the node's status at `diagnostic_level` with `diagnostic_contains`; returns its index."""
+        level = int(rospy.get_param('~diagnostic_level', DiagnosticStatus.WARN))
         text = rospy.get_param('~diagnostic_contains', '')
 
-        def warned():
-            return any(name in s.name and s.level >= DiagnosticStatus.WARN and text in s.message
-                       for s in self.statuses)
-        self.assertTrue(self.wait_for(warned, timeout),
-                        'no /diagnostics status %r at WARN with %r within %.0f s' % (name, text, timeout))
+        def reached():
+            return any(s.level >= level and text in s.message for s in self.named())
+        self.assertTrue(self.wait_for(reached, timeout), 'no /diagnostics status at level %d with %r within %.0f s: %s'
+                        % (level, text, timeout, [(s.level, s.message) for s in self.named()[-3:]]))
+        with self.lock:
+            return [i for i, s in enumerate(self.named()) if s.level >= level and text in s.message][0]
+
+    def check_stays(self, timeout):
+        first = self.check_level(timeout)
+        level = int(rospy.get_param('~diagnostic_level', DiagnosticStatus.WARN))
+        text = rospy.get_param('~diagnostic_contains', '')
+        time.sleep(float(rospy.get_param('~diagnostic_stays')))
+        with self.lock:
+            later = self.named()[first:]
+        self.assertGreater(len(later), 2)
+        hidden = [(s.level, s.message) for s in later if s.level < level or text not in s.message]
+        self.assertFalse(hidden, 'the dropped clouds vanished from /diagnostics: %s' % hidden[:3])
+
+    def check_input_not_ok(self):
+        if not rospy.get_param('~input_not_ok', False):
+            return
+        # The rate is averaged over the last 10 diagnostics periods: wait until they all had clouds coming.
+        self.wait_for(lambda: len([s for s in self.statuses if 'points topic status' in s.name]) >= 12, 25.0)
+        with self.lock:
+            rates = [s for s in self.statuses if 'points topic status' in s.name]
+        self.assertTrue(rates, 'no input rate status')
+        self.assertFalse([s for s in rates if s.level == DiagnosticStatus.OK],
+                         'dropped clouds counted as input: %s' % [s.message for s in rates[-3:]])
+
+    def check_none(self, timeout):
+        self.check_level(timeout)
         time.sleep(1.0)
         with self.lock:
             self.assertEqual(len(self.objects), 0, 'an object was published: %s' % self.objects[:1])
+        self.check_input_not_ok()
 
 
 if __name__ == '__main__':

@@ -9,6 +9,7 @@
  * measured (the estimator is stateless and built per cloud from a copy). A cloud takes tens of ms, so the queue is
  * short (`~queue_size`, 1): a newer cloud replaces one waiting, none piles up.
  */
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -210,6 +211,10 @@ private:
         return "field " + f.name + " must be FLOAT32 inside point_step";
       }
     }
+    if (msg.is_bigendian)
+    {
+      return "is_bigendian is set: big-endian clouds are not supported (the numbers would be read byte-swapped)";
+    }
     const uint64_t expected = static_cast<uint64_t>(msg.row_step) * msg.height;
     if (msg.row_step < static_cast<uint64_t>(msg.width) * msg.point_step || msg.data.size() < expected)
     {
@@ -222,15 +227,16 @@ private:
 
   void onCloud(const sensor_msgs::PointCloud2ConstPtr& msg)
   {
-    input_diagnostic_->tick(msg->header.stamp);
     const std::string bad = checkCloud(*msg);
     if (!bad.empty())
     {
       NODELET_ERROR_THROTTLE(5.0, "Dropped a cloud on %s: %s. Is it a sensor_msgs/PointCloud2 of points in metres?",
                              subscriber_.getTopic().c_str(), bad.c_str());
-      setStatus(diagnostic_msgs::DiagnosticStatus::ERROR, "bad cloud: " + bad);
+      drop(diagnostic_msgs::DiagnosticStatus::ERROR, "bad cloud: " + bad);
       return;
     }
+    // The input rate counts the clouds that can be measured, not the dropped ones.
+    input_diagnostic_->tick(msg->header.stamp);
     pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
     pcl::fromROSMsg(*msg, *cloud);
     const std::string& cloud_frame = msg->header.frame_id;
@@ -271,7 +277,7 @@ private:
     {
       NODELET_ERROR_THROTTLE(5.0, "Cannot measure the cloud on %s: %s (check up_frame / up)",
                              subscriber_.getTopic().c_str(), invalid.c_str());
-      setStatus(diagnostic_msgs::DiagnosticStatus::ERROR, invalid);
+      drop(diagnostic_msgs::DiagnosticStatus::ERROR, invalid);
       return;
     }
     const auto t0 = std::chrono::steady_clock::now();
@@ -326,7 +332,7 @@ private:
     {
       NODELET_WARN_THROTTLE(5.0, "No transform from %s to %s within %.2f s (%s); is the robot's tf published?",
                             source.c_str(), target.c_str(), tf_timeout_, e.what());
-      setStatus(diagnostic_msgs::DiagnosticStatus::WARN, "no transform from " + source + " to " + target);
+      drop(diagnostic_msgs::DiagnosticStatus::WARN, "no transform from " + source + " to " + target);
       return false;
     }
   }
@@ -410,6 +416,18 @@ private:
     }
   }
 
+  /// A cloud dropped unmeasured: the status says so, and stays at @p level for kDropHold s (later clouds that are
+  /// fine do not hide it).
+  void drop(uint8_t level, const std::string& cause)
+  {
+    setStatus(level, cause);
+    std::lock_guard<std::mutex> lock(status_mutex_);
+    ++dropped_;
+    drop_level_ = level;
+    last_drop_ = cause;
+    drop_time_ = std::chrono::steady_clock::now();
+  }
+
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   {
     std::lock_guard<std::mutex> lock(status_mutex_);
@@ -420,6 +438,15 @@ private:
       return;
     }
     stat.summary(level_, message_);
+    const double since = std::chrono::duration<double>(std::chrono::steady_clock::now() - drop_time_).count();
+    if (dropped_ > 0 && since < kDropHold)
+    {
+      stat.summary(std::max(level_, drop_level_),
+                   message_ + "; " + std::to_string(dropped_) + " clouds dropped, the last " +
+                       std::to_string(static_cast<int>(since)) + " s ago: " + last_drop_);
+    }
+    stat.add("clouds dropped", dropped_);
+    stat.add("last drop", last_drop_);
     stat.add("ms per cloud", ms_);
     stat.add("target frame", target_frame_.empty() ? std::string("(the cloud's)") : target_frame_);
     if (has_object_)
@@ -456,6 +483,12 @@ private:
   double ms_ = 0.0;
   bool has_object_ = false;
   ObjectDimensions last_;
+  uint64_t dropped_ = 0;  // clouds dropped unmeasured (malformed, no tf, bad settings)
+  uint8_t drop_level_ = diagnostic_msgs::DiagnosticStatus::OK;
+  std::string last_drop_;
+  std::chrono::steady_clock::time_point drop_time_;
+  /// s: how long a dropped cloud keeps /diagnostics at its level.
+  static constexpr double kDropHold = 10.0;
 
   ros::Subscriber subscriber_;
   ros::Publisher object_publisher_, marker_publisher_, object_points_publisher_, table_points_publisher_;
