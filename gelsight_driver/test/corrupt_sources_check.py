@@ -9,6 +9,7 @@ is logged as an ERROR naming the file and the frame counts, and /diagnostics say
 """
 import os
 import shutil
+import socket
 import sys
 import tempfile
 import unittest
@@ -21,6 +22,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from gelsight_test_tools import Node, Recorder, wait_for  # noqa: E402
+from mjpeg_server import MjpegServer  # noqa: E402
 
 WIDTH, HEIGHT = 320, 240
 
@@ -137,6 +139,31 @@ class CorruptSourcesTest(unittest.TestCase):
         finally:
             self.finish(node, recorder)
 
+    def test_folder_with_black_and_wrong_size_images(self):
+        folder = os.path.join(self.tmp, 'pngs')
+        os.makedirs(folder)
+        originals = []
+        for i in range(5):
+            img = textured(i)
+            if i == 1:
+                img = np.full_like(img, 2)  # all black: LEDs off
+            elif i == 3:
+                img = cv2.resize(img, (WIDTH // 2, HEIGHT))  # a stray image of another size
+            else:
+                originals.append(img)
+            cv2.imwrite(os.path.join(folder, 'frame_%d.png' % i), img)
+        node, recorder = self.start('png_folder', folder, fps=10.0)
+        try:
+            self.assertTrue(wait_for(lambda: any('finished' in s.message for s in recorder.statuses(folder)), 20.0),
+                            node.output())
+            self.assertEqual(recorder.count(), 3, 'black or wrong-size frames were published:\n' + node.output())
+            self.assert_whole(recorder.images, originals, folder)
+            warned = [s.message for s in self.source_statuses(recorder, folder, DiagnosticStatus.WARN)]
+            self.assertTrue(any('2 frames rejected' in m and 'wrong size' in m for m in warned), warned)
+            self.assertIn('all-black', node.output())
+        finally:
+            self.finish(node, recorder)
+
     def test_video_truncated_before_the_replay(self):
         whole = os.path.join(self.tmp, 'whole.avi')
         write_mjpg(whole, 40)
@@ -205,6 +232,29 @@ class CorruptSourcesTest(unittest.TestCase):
         finally:
             self.finish(node, recorder)
         self.assertIn('is back', node.output())
+
+    def test_stream_with_truncated_frames(self):
+        s = socket.socket()
+        s.bind(('127.0.0.1', 0))
+        port = s.getsockname()[1]
+        s.close()
+        url = 'http://127.0.0.1:%d/stream.mjpg' % port
+        # Flat grey 150 with a dark disc: a truncated frame decoded anyway has its lower part made up.
+        server = MjpegServer(port, fps=30.0, size=(320, 240), corrupt_every=5)
+        server.start()
+        node, recorder = self.start('flaky_stream', url, wait_for_subscriber=False)
+        try:
+            self.assertTrue(wait_for(lambda: recorder.count() >= 40, 20.0), node.output())
+            for i, msg in enumerate(list(recorder.images)):
+                bottom = to_array(msg)[HEIGHT * 3 // 4:]
+                self.assertLess(float(np.abs(bottom.astype(np.int16) - 150).mean()), 3.0,
+                                'stream frame %d is not whole' % i)
+            self.assertTrue(wait_for(lambda: [s for s in self.source_statuses(recorder, url, DiagnosticStatus.WARN)
+                                              if 'frames rejected' in s.message and 'JPEG' in s.message], 10.0),
+                            [s.message for s in recorder.statuses(url, 'GelSight source')][-3:])
+        finally:
+            server.stop()
+            self.finish(node, recorder)
 
 
 if __name__ == '__main__':

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <stdexcept>
+#include <string>
 
 #include <opencv2/imgproc.hpp>
 
@@ -139,4 +140,29 @@ TEST(Process, AnyInputSizeGivesTheConfiguredOutput)
     ASSERT_EQ(p.process(cv::Mat(size, CV_8UC3, cv::Scalar(5, 6, 7)), out), FrameError::kNone) << size;
     EXPECT_EQ(out.size(), cv::Size(320, 240)) << size;
   }
+}
+
+TEST(IsBlack, MeanBelowTheLevelIsBlack)
+{
+  EXPECT_TRUE(gelsight_driver::isBlack(cv::Mat(24, 32, CV_8UC3, cv::Scalar(2, 3, 4)), 5.0));
+  EXPECT_FALSE(gelsight_driver::isBlack(cv::Mat(24, 32, CV_8UC3, cv::Scalar(2, 3, 40)), 5.0));
+  // A dark frame with the markers' light around them is not black.
+  cv::Mat dark(24, 32, CV_8UC1, cv::Scalar(0));
+  dark(cv::Rect(0, 0, 16, 24)).setTo(30);
+  EXPECT_FALSE(gelsight_driver::isBlack(dark, 5.0));
+  EXPECT_FALSE(gelsight_driver::isBlack(cv::Mat::zeros(24, 32, CV_8UC3), 0.0));
+  EXPECT_FALSE(gelsight_driver::isBlack(cv::Mat(), 5.0));
+}
+
+TEST(SizeGuard, TheFirstFrameSetsTheSizeUntilReset)
+{
+  gelsight_driver::SizeGuard guard;
+  std::string error;
+  EXPECT_TRUE(guard.accept(cv::Size(320, 240), error));
+  EXPECT_TRUE(guard.accept(cv::Size(320, 240), error));
+  EXPECT_FALSE(guard.accept(cv::Size(160, 240), error));
+  EXPECT_NE(error.find("160x240"), std::string::npos) << error;
+  EXPECT_NE(error.find("320x240"), std::string::npos) << error;
+  guard.reset();
+  EXPECT_TRUE(guard.accept(cv::Size(160, 240), error));
 }

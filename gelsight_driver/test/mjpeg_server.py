@@ -11,10 +11,13 @@ BOUNDARY = b'gelsightframe'
 
 
 class MjpegServer(object):
-    """Serves rendered frames as multipart/x-mixed-replace at `fps` on 127.0.0.1:port until stop()."""
+    """Serves rendered frames as multipart/x-mixed-replace at `fps` on 127.0.0.1:port until stop().
 
-    def __init__(self, port, fps=30.0, size=(640, 480)):
-        self.port, self.fps, self.size = port, fps, size
+    With `corrupt_every` n > 0, every n-th frame is a JPEG cut to half its length (as a flaky link delivers it).
+    """
+
+    def __init__(self, port, fps=30.0, size=(640, 480), corrupt_every=0):
+        self.port, self.fps, self.size, self.corrupt_every = port, fps, size, corrupt_every
         self.server = None
         self.thread = None
         self.running = threading.Event()
@@ -40,6 +43,8 @@ class MjpegServer(object):
                 try:
                     while outer.running.is_set():
                         jpg = outer._frame(i)
+                        if outer.corrupt_every and i % outer.corrupt_every == outer.corrupt_every - 1:
+                            jpg = jpg[:len(jpg) // 2]
                         self.wfile.write(b'--' + BOUNDARY + b'\r\nContent-Type: image/jpeg\r\nContent-Length: '
                                          + str(len(jpg)).encode() + b'\r\n\r\n' + jpg + b'\r\n')
                         i += 1
