@@ -9,15 +9,17 @@ import time
 import unittest
 
 
-def processes_with(text):
-    """PIDs whose environment contains ``text`` (every process of a trial carries its ROS_MASTER_URI)."""
+def processes_of(port):
+    """PIDs whose ROS_MASTER_URI is on ``port`` (every process of a trial: roslaunch gives its nodes the master as
+    http://<hostname>:<port>/, sim_trials gives roslaunch and the client http://127.0.0.1:<port>)."""
+    pattern = re.compile(rb'^ROS_MASTER_URI=http://[^:/]+:%d/?$' % port)
     out = []
     for pid in os.listdir('/proc'):
         if not pid.isdigit() or int(pid) == os.getpid():
             continue
         try:
             with open('/proc/%s/environ' % pid, 'rb') as f:
-                if text.encode() in f.read().split(b'\0'):
+                if any(pattern.match(entry) for entry in f.read().split(b'\0')):
                     out.append(int(pid))
         except OSError:
             pass
@@ -31,24 +33,26 @@ class SimTrialsSignalTest(unittest.TestCase):
         tool = subprocess.Popen(['rosrun', 'regrasp_actions', 'sim_trials', '--n', '3', '--keep-logs', logs],
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, universal_newlines=True)
         log = os.path.join(logs, 'trial_000.log')
-        uri, nodes = None, []
+        port, nodes = None, []
         deadline = time.time() + 60
-        while time.time() < deadline and len(nodes) < 5:   # roslaunch and its nodes are up
+        while time.time() < deadline and len(nodes) < 10:   # roslaunch and its nodes are up
             time.sleep(0.5)
-            if uri is None and os.path.exists(log):
-                found = re.search(r'ROS_MASTER_URI=(\S+)', open(log).read())
-                uri = found.group(1) if found else None
-            if uri is not None:
-                nodes = processes_with('ROS_MASTER_URI=' + uri)
-        self.assertGreaterEqual(len(nodes), 5, 'the trial did not start within 60 s')
+            if port is None and os.path.exists(log):
+                found = re.search(r'ROS_MASTER_URI=http://127.0.0.1:(\d+)', open(log).read())
+                port = int(found.group(1)) if found else None
+            if port is not None:
+                nodes = processes_of(port)
+        # master, rosout, roslaunch, the client and the sim.launch nodes (ten of them)
+        self.assertGreaterEqual(len(nodes), 10, 'the trial did not start within 60 s (%d processes)' % len(nodes))
         tool.send_signal(sig)
         out, _ = tool.communicate(timeout=90)
-        self.assertEqual(tool.returncode, 130, out)
-        self.assertIn('its launch and client are ended', out)
-        left = processes_with('ROS_MASTER_URI=' + uri)
-        for pid in left:
+        time.sleep(1.0)
+        left = processes_of(port)
+        for pid in left:   # never leave them behind, whatever the verdict
             os.kill(pid, signal.SIGKILL)
         self.assertEqual(left, [], 'processes of the trial still running after %s' % signal.Signals(sig).name)
+        self.assertEqual(tool.returncode, 130, out)
+        self.assertIn('its launch and client are ended', out)
 
     def test_sigterm_ends_the_trial(self):
         self.stop_during_a_trial(signal.SIGTERM)
