@@ -421,7 +421,7 @@ class RegraspEpisode(object):
                 box['error'] = error
             finally:
                 done.set()
-        threading.Thread(target=work, name='gripper call', daemon=True).start()
+        threading.Thread(target=work, name='driver call', daemon=True).start()
         while not done.wait(POLL_PERIOD):
             self._check(**checks)
         if 'error' in box:
@@ -589,7 +589,9 @@ class RegraspEpisode(object):
                 notes.append('object lowered back to the table')
             except Exception as error:  # noqa: B902
                 if self._held_up():
-                    notes.append('could not lower the object (%s); %s: the gripper keeps holding it' % (error, up))
+                    now = self._height()
+                    notes.append('could not lower the object (%s); the object %s up: the gripper keeps holding it'
+                                 % (error, '%.0f mm' % (1000 * now) if now is not None else 'possibly'))
                     return '; ' + '; '.join(notes)
                 notes.append('object lowered back to the table (%s at the end)' % error)
         if gripper_lost:
