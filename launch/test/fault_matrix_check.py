@@ -10,8 +10,9 @@ It is injected when the goal first enters each of the nine phases (the object is
 turns and PLACE, RELEASE and RETREAT happen; HOLD comes in the second attempt). For each goal it asserts:
 - the terminal state (PREEMPTED for a cancel, else ABORTED) and a message naming the cause;
 - the time from the fault to the server's "making the robot safe" log on /rosout: at most `notice_limit` (1 s);
-- the world's truth (/tactile_sim/truth/object_pose and the gripper's status): the object is never let go above the
-  table; it stays up only when the arm was lost while it was up, and then the gripper still holds it; the gripper
+- the world's truth (/tactile_sim/truth/object_pose and the gripper's status): the object is never let go with its
+  lowest point more than 5 mm above the table (a bar turned in the fingers rests on its low end while its centre
+  is still up); it stays up only when the arm was lost while it was up, and then the gripper still holds it; the gripper
   ends open unless its own driver was lost (then it is never commanded and holds the object on the table);
 then it brings the driver back the way a lab would (the WSG driver restarted: it homes and opens; the UR driver
 restarted where the arm stopped, the object lowered and released by hand if it was left up) and, after the nine,
@@ -28,6 +29,7 @@ import unittest
 import xmlrpc.client
 
 import actionlib
+import numpy as np
 import rosgraph
 import rosnode
 import rospy
@@ -44,14 +46,14 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from wsg_50_common.msg import Status
 from wsg_50_common.srv import Move
 
-from regrasp_actions import trajectory
+from regrasp_actions import geometry, trajectory
 from regrasp_actions.msg import RegraspAction, RegraspGoal
 from regrasp_actions.ur5e_kinematics import JOINT_NAMES, Ur5eKinematics
 
 PHASES = ('APPROACH', 'DESCEND', 'CLOSE', 'SETTLE', 'LIFT', 'HOLD', 'PLACE', 'RELEASE', 'RETREAT')
 CAUSE = {'cancel': 'preempted', 'gripper': 'gripper driver lost', 'arm': 'arm driver lost',
          'tactile': 'tactile stream lost'}
-ON_TABLE = 0.005   # m above the resting height that still counts as on the table
+ON_TABLE = 0.005   # m between the object's lowest point and the table that still counts as on the table
 KIN = Ur5eKinematics()
 
 
@@ -60,8 +62,10 @@ class World(object):
 
     def __init__(self):
         self.lock = threading.Lock()
-        self.rest_z = None
-        self.z = None
+        obj = rospy.get_param('/tactile_sim/object')
+        self.half = np.array([obj['length'], obj['width'], obj['height']]) / 2.0   # the bar's half extents
+        self.table_z = None
+        self.z = None             # the object's lowest point (m, base_link)
         self.status = None
         self.status_time = None
         self.holding = False
@@ -79,16 +83,20 @@ class World(object):
 
     def _on_pose(self, msg):
         with self.lock:
-            self.z = msg.pose.position.z
-            if self.rest_z is None:
-                self.rest_z = self.z
+            # The lowest corner of the bar: its centre minus the half extents along the rotated axes. A bar
+            # turned in the fingers touches the table with its low end while its centre is still up.
+            q = msg.pose.orientation
+            r = geometry.quaternion_to_matrix((q.x, q.y, q.z, q.w))
+            self.z = msg.pose.position.z - float(np.abs(r[2, :]).dot(self.half))
+            if self.table_z is None:   # the first pose: lying flat on the table
+                self.table_z = self.z
 
     def _on_status(self, msg):
         with self.lock:
             self.status, self.status_time = msg, time.time()
             holding = msg.force > 0
             if self.holding and not holding and self.z is not None:
-                self.releases.append((time.time(), self.z - self.rest_z))
+                self.releases.append((time.time(), self.z - self.table_z))
             self.holding = holding
 
     def _on_truth(self, msg):
@@ -117,7 +125,7 @@ class World(object):
 
     def height(self):
         with self.lock:
-            return self.z - self.rest_z
+            return self.z - self.table_z
 
     def q(self):
         with self.lock:
@@ -201,8 +209,11 @@ class FaultMatrix(unittest.TestCase):
             self.assertTrue(arm.wait_for_server(rospy.Duration(30.0)), 'the restarted UR driver did not come up')
             if w.height() > ON_TABLE:
                 self.lower_by_hand(arm, w.q(), w.height())
-        # The server's own connections to a restarted driver come up a moment after the test's.
-        time.sleep(1.0)
+        if self.fault in ('gripper', 'arm'):
+            # The server's own connections to a restarted driver come up a moment after the test's. (After a
+            # cancel or a blackout the next goal starts at once: frames of the last contact are still in the
+            # server's history then, which once made SETTLE end on a stale STABLE frame.)
+            time.sleep(1.0)
 
     def lower_by_hand(self, arm, q, height):
         """What an operator does after an arm fault with the object up: lower it to the table and open."""

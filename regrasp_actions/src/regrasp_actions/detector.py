@@ -4,7 +4,8 @@ Interface: ``reset()``, ``wait_frame(after_seq, timeout)`` -> `episode.Frame` or
 ``health()`` ('' while a frame came within ``blackout_timeout``, else what is wrong), and
 ``missing()`` for the server's start-up check (ready when `rotation_state` is fresh and the reset service
 answers). Threading: the subscriber callback runs in a rospy thread and wakes the goal thread through a
-condition variable, so a frame is acted on as soon as it arrives (no polling delay); frames are handed out in order.
+condition variable, so a frame is acted on as soon as it arrives (no polling delay); frames are handed out in order,
+and none that arrived before the last successful ``reset()`` (the previous contact's) is handed out after it.
 """
 import collections
 import threading
@@ -28,6 +29,7 @@ class RotationMonitor(object):
         self._latest = None
         self._recent = collections.deque(maxlen=100)
         self._seq = 0
+        self._floor = 0   # frames up to this seq came before the last reset: never handed out after it
         self._reset = rospy.ServiceProxy(self.reset_name, Trigger)
         rospy.Subscriber(self.topic, RotationState, self._on_state, queue_size=50)
 
@@ -57,6 +59,8 @@ class RotationMonitor(object):
             raise DetectorError('detector reset %s failed: %s' % (self.reset_name, error))
         if not response.success:
             raise DetectorError('detector reset %s refused: %s' % (self.reset_name, response.message))
+        with self._cond:
+            self._floor = self._seq
 
     def health(self):
         with self._cond:
@@ -75,6 +79,7 @@ class RotationMonitor(object):
 
     def wait_frame(self, after_seq, timeout):
         with self._cond:
+            after_seq = max(after_seq, self._floor)
             if not self._cond.wait_for(lambda: self._latest is not None and self._latest.seq > after_seq,
                                        timeout=max(0.0, timeout)):
                 return None

@@ -459,6 +459,9 @@ class RegraspEpisode(object):
             if frame is not None:
                 seq = frame.seq
                 seen += 1
+                # SETTLE and LIFT go on from here: a frame from before the reset (the last grasp's contact, still
+                # in the monitor's history) must never end SETTLE or stop a lift.
+                self.last = frame
 
     def _is_unstable(self, frame, target):
         return abs(frame.angle) >= target.rotation_threshold and (frame.state == ROTATING or frame.unstable)

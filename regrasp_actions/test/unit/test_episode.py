@@ -348,6 +348,25 @@ class EpisodeTest(unittest.TestCase):
         # 3 s + 5 s of holds, lifts at 2 cm/s, approach and descent.
         self.assertGreater(rig.clock.t - rig.start, 3.0 + 5.0 + 0.08 / 0.02)
 
+    def test_frames_from_before_the_reset_neither_end_settle_nor_stop_the_lift(self):
+        # Issue 12's fault matrix: the goal after a faulted one found the last grasp's STABLE / ROTATING frames still
+        # in the monitor's history (RotationMonitor hands out the oldest frame not seen yet, from the last 100)
+        # and SETTLE ended on them before the gel touched: the lift began before stable contact (a false stable)
+        # or stopped at once (a spurious rotation).
+        rig = Rig(cog=0.0)
+        stale = [ep.Frame(i + 1, rig.clock.t, ep.ROTATING, True, math.radians(7.5)) for i in range(20)]
+        rig.detector.frames.extend(stale)
+        rig.detector.seq = len(stale)
+
+        def oldest_after(after, timeout, newest=rig.detector.wait_frame):
+            older = [f for f in rig.detector.frames[-100:] if f.seq > after]
+            return older[0] if older else newest(after, timeout)
+        rig.detector.wait_frame = oldest_after
+        out = rig.run()
+        self.assertEqual(out.status, ep.SUCCEEDED, out.message)
+        self.assertEqual(out.attempts, 1, out.message)
+        self.assertFalse(any('unstable' in text for _, text, _ in rig.logs), rig.logs)
+
     def test_unstable_grasp_stops_within_a_frame_places_back_and_regrasps_towards_the_cog(self):
         rig = Rig(cog=0.04)
         out = rig.run()
