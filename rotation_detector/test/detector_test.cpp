@@ -354,3 +354,38 @@ TEST(Config, BadValuesAreNamed)
   EXPECT_NE(c.validate().find("onset_angle"), std::string::npos);
   EXPECT_EQ(DetectorConfig().validate(), "");
 }
+
+TEST(Detector, ResetAfterAContactLostInAStreamGapStartsFresh)
+{
+  // Issue 12's fault matrix: the stream stops while the gel holds a turning object, the object is let go while no
+  // frames come, the stream comes back on a free gel, then ~reset before the next grasp. From there the detector
+  // must answer exactly as a new one (the false stable and the spurious rotation seen there came from the regrasp
+  // server reading frames from before the reset, not from state left in here).
+  Gel gel;
+  // One grasp's frames (the Gel's noise comes from OpenCV's global generator: render them once, feed both).
+  std::vector<cv::Mat> frames;
+  for (int f = 0; f < 5; ++f)
+    frames.push_back(gel.frame(false, 0, {}, 0, f));
+  for (int f = 0; f < 20; ++f)
+    frames.push_back(gel.frame(true, 0, {}, 0, f));
+  for (int k = 1; k <= 14; ++k)
+    frames.push_back(gel.frame(true, 0.5 * kDeg * k));
+  RotationDetector used, fresh;
+  for (size_t i = 0; i < frames.size(); ++i)
+    used.process(frames[i], i * 0.04);
+  ASSERT_EQ(used.last().state, State::kRotating);
+  // The gap: no frames; then the gel is free again.
+  for (int i = 0; i < 5; ++i)
+    used.process(gel.frame(false), 10.0 + i * 0.04);
+  used.reset();
+  for (size_t i = 0; i < frames.size(); ++i)
+  {
+    const Result a = used.process(frames[i], 20.0 + i * 0.04), b = fresh.process(frames[i], 20.0 + i * 0.04);
+    EXPECT_EQ(a.state, b.state) << "frame " << i;
+    EXPECT_EQ(a.angle, b.angle) << "frame " << i;
+    EXPECT_EQ(a.contact_area, b.contact_area) << "frame " << i;
+    EXPECT_EQ(a.unstable, b.unstable) << "frame " << i;
+  }
+  EXPECT_EQ(used.last().state, State::kRotating);
+  EXPECT_TRUE(used.last().unstable);
+}
