@@ -120,6 +120,33 @@ TEST(VideoFile, ReplaysEveryFrameAndRewinds)
   EXPECT_EQ(drain(*source), 12);
 }
 
+// Issue 12 audit: a frame read is the caller's own memory, not a view of the decoder's buffer that the next read
+// overwrites (the nodelet publishes from it while the capture goes on).
+TEST(VideoFile, AFrameStaysValidAfterTheNextRead)
+{
+  TempDir dir;
+  const std::string file = dir.path() + "/clip.avi";
+  {
+    cv::VideoWriter writer(file, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25.0, cv::Size(64, 48));
+    ASSERT_TRUE(writer.isOpened());
+    for (int i = 0; i < 3; ++i)
+    {
+      writer.write(cv::Mat(48, 64, CV_8UC3, cv::Scalar(40 + i * 80, 0, 0)));
+    }
+  }
+  auto source = gelsight_driver::makeSource(gelsight_driver::parseSource(file), {});
+  std::string error;
+  ASSERT_TRUE(source->open(error)) << error;
+  std::chrono::steady_clock::time_point grabbed;
+  cv::Mat first, second;
+  ASSERT_EQ(source->read(first, error, grabbed), ReadStatus::kFrame);
+  const cv::Mat copy = first.clone();
+  ASSERT_EQ(source->read(second, error, grabbed), ReadStatus::kFrame);
+  EXPECT_NE(first.data, second.data);
+  EXPECT_EQ(cv::norm(first, copy, cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(first, second, cv::NORM_INF), 40.0);
+}
+
 TEST(VideoFile, MissingAndCorruptFilesFailToOpenWithAReason)
 {
   TempDir dir;

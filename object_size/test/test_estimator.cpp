@@ -107,6 +107,26 @@ TEST(ObjectSizeEstimator, BoxOnTiltedTableKnownAnswer)
   EXPECT_GT(r.table_indices.size(), 100000u);
 }
 
+// Issue 12 audit: the estimator keeps nothing of the caller's cloud (no shared pointer, no search tree on it); the
+// cloud may be freed as soon as estimate() returns, and the result stays whole (run under ASan by make sanitize).
+TEST(ObjectSizeEstimator, KeepsNoReferenceToTheCloud)
+{
+  TabletopScene s;
+  syn::Box box;
+  box.pose = s.onTable(0.0f, 0.0f, 0.025f, 10.f * kDeg);
+  s.scene.boxes.push_back(box);
+  const ObjectSizeEstimator est(s.params);
+  Cloud::Ptr cloud = s.render();
+  const Result r = est.estimate(cloud);
+  EXPECT_EQ(cloud.use_count(), 1);
+  cloud.reset();
+  const Result again = est.estimate(s.render());
+  ASSERT_TRUE(r.hasObject()) << r.message;
+  EXPECT_EQ(r.length, again.length);
+  EXPECT_EQ(r.object_indices, again.object_indices);
+  EXPECT_EQ(r.table_indices.size(), again.table_indices.size());
+}
+
 // A depth camera drops the pixels on both sides of a depth jump; the estimator gives them back (edge_pixels = 1).
 TEST(ObjectSizeEstimator, InvalidatedOutlinePixelsAreMadeUpFor)
 {

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <memory>
 #include <random>
 
 #include <opencv2/imgproc.hpp>
@@ -341,6 +343,56 @@ TEST(Detector, ResetForgetsTheUnstableLatch)
   const Result r = d.process(gel.frame(false), 5.0);
   EXPECT_FALSE(r.unstable);
   EXPECT_EQ(r.state, State::kNoContact);
+}
+
+// Issue 12: a mono8 frame was kept as a view (gray_ = image) of the caller's buffer, the ROS message borrowed by
+// toCvShare; the next bgr8 frame of the same size was converted into that memory (heap-use-after-free under
+// AddressSanitizer, a SIGSEGV in the nodelet). The detector must never write to, or keep, the caller's pixels.
+TEST(Detector, Mono8ThenBgr8DoesNotWriteIntoTheCallersBuffer)
+{
+  Gel gel;
+  RotationDetector d;
+  std::vector<cv::Mat> borrowed;
+  for (int i = 0; i < 6; ++i)
+  {
+    cv::Mat gray;
+    cv::cvtColor(gel.frame(false, 0, {}, 0, i), gray, cv::COLOR_BGR2GRAY);
+    ASSERT_EQ(d.process(gray, i * 0.04).error, InputError::kNone);
+    borrowed.push_back(gray);
+  }
+  const cv::Mat before = borrowed.back().clone();
+  ASSERT_EQ(d.process(gel.frame(false, 0, {}, 0, 99), 0.3).error, InputError::kNone);
+  EXPECT_EQ(cv::norm(borrowed.back(), before, cv::NORM_INF), 0.0) << "the detector wrote into the caller's image";
+}
+
+// The same sequence with the caller's buffers freed after every call, as a nodelet's message is: AddressSanitizer
+// reports any later access (make sanitize); without it, the results must equal those of a detector fed copies.
+TEST(Detector, ResultsDoNotDependOnTheCallersBufferAfterTheCall)
+{
+  Gel gel;
+  RotationDetector borrowed, owned;
+  auto same = [](const Result& a, const Result& b)
+  {
+    return a.error == b.error && a.state == b.state && a.markers_tracked == b.markers_tracked &&
+           a.contact_area == b.contact_area && a.angle == b.angle && a.referenced == b.referenced;
+  };
+  for (int i = 0; i < 40; ++i)
+  {
+    const bool touching = i >= 12;
+    const cv::Mat bgr = gel.frame(touching, touching ? 0.3 * kDeg * std::max(0, i - 30) : 0.0, {}, 0, i);
+    cv::Mat image = bgr;
+    if (i % 3 != 2)
+      cv::cvtColor(bgr, image, cv::COLOR_BGR2GRAY);
+    // A message-like buffer that the Mat only borrows; it is scribbled over and freed right after the call.
+    auto buffer = std::make_unique<std::vector<uint8_t>>(image.total() * image.elemSize());
+    std::memcpy(buffer->data(), image.data, buffer->size());
+    const cv::Mat view(image.rows, image.cols, image.type(), buffer->data());
+    const Result a = borrowed.process(view, i * 0.04);
+    std::fill(buffer->begin(), buffer->end(), 0);
+    buffer.reset();
+    const Result b = owned.process(image.clone(), i * 0.04);
+    EXPECT_TRUE(same(a, b)) << "frame " << i;
+  }
 }
 
 TEST(Config, BadValuesAreNamed)

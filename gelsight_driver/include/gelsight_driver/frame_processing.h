@@ -39,7 +39,8 @@ enum class FrameError
 const char* toString(FrameError error);
 
 /**
- * Crop and resize of raw frames. Stateless after construction; safe to call from several threads.
+ * Crop and resize of raw frames. Stateless after construction; safe to call from several threads. It keeps no view
+ * of a caller's image past a call (neither of `raw` nor of `out`): buffers may be freed as soon as process() returns.
  */
 class FramePreprocessor
 {

@@ -75,6 +75,8 @@ public:
   /**
    * Reads the next frame into @p frame; on kBadFrame and kFailed, @p error says what happened.
    * @p grabbed is when the frame was taken off the device, before decoding (for capture time stamps).
+   * A frame is memory of its own (the decoders copy out of their buffers): it stays valid after the next read(),
+   * and the source keeps no view of it.
    */
   virtual ReadStatus read(cv::Mat& frame, std::string& error, std::chrono::steady_clock::time_point& grabbed) = 0;
 

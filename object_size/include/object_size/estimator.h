@@ -153,7 +153,8 @@ struct Result
 };
 
 /// Finds the table and measures the object on it. estimate() is const and keeps no state, so one estimator may
-/// serve several threads.
+/// serve several threads. Nothing of an input cloud (no pointer, no view, no search tree on it) outlives the call:
+/// the Result holds copies and indices only, and the caller may free the cloud as soon as estimate() returns.
 class ObjectSizeEstimator
 {
 public:

@@ -121,13 +121,22 @@ struct Result
   bool referenced = false;  ///< the reference M0 is taken
 };
 
+/// The pipeline's state across frames. Not thread-safe (one caller at a time). It never keeps a view of a
+/// caller's image past process() (see there): its member images are always its own memory.
 class RotationDetector
 {
 public:
   /// @throws std::invalid_argument when @p config.validate() is not empty.
   explicit RotationDetector(const DetectorConfig& config = {});
 
-  /// Processes one frame (8-bit BGR or gray) taken at @p stamp seconds.
+  /**
+   * Processes one frame (8-bit BGR or gray) taken at @p stamp seconds.
+   *
+   * Lifetime: @p image may be a view of a buffer the caller owns (a ROS message borrowed by
+   * cv_bridge::toCvShare); it is only read during this call. The detector keeps no view of it, pointer to it
+   * or header on it once process() returns, and never writes to it: the caller may free or reuse the buffer
+   * right away. Every member image holds memory the detector allocated itself (copied or converted).
+   */
   Result process(const cv::Mat& image, double stamp);
 
   /// Forgets the contact and the reference; the next frames (without contact) make a new one.

@@ -129,18 +129,23 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
     r.error = InputError::kBadType;
     return r;
   }
-  cv::Mat bgr;
+  // `gray` and `bgr` may be views of the caller's buffer (often a ROS message): locals, gone with this call. The
+  // members (gray_, work_, ...) only ever hold the detector's own buffers, so no later frame writes into, or
+  // reads from, memory the caller has freed (issue 12: a mono8 frame kept in gray_, then a bgr8 one converted
+  // into it).
+  cv::Mat bgr, gray;
   if (image.channels() == 1)
   {
-    gray_ = image;
+    gray = image;
     cv::cvtColor(image, bgr, cv::COLOR_GRAY2BGR);
   }
   else
   {
     bgr = image;
     cv::cvtColor(image, gray_, cv::COLOR_BGR2GRAY);
+    gray = gray_;
   }
-  const double mean = cv::mean(gray_)[0];
+  const double mean = cv::mean(gray)[0];
   if (mean < 5.0 || mean > 250.0)
   {
     r.error = mean < 5.0 ? InputError::kBlack : InputError::kSaturated;
@@ -176,7 +181,7 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
     return r;
   }
 
-  const std::vector<Blob> blobs = markers_.detect(gray_, &dots_);
+  const std::vector<Blob> blobs = markers_.detect(gray, &dots_);
   tracker_.update(blobs, 0.5 * markers_.spacing());
   r.markers_tracked = tracker_.found();
   ++r.frame;
