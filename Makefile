@@ -18,7 +18,7 @@ CATKIN_MAKE := catkin_make --source $(ROOT) --build $(BUILD) -DCMAKE_BUILD_TYPE=
 	-DCATKIN_DEVEL_PREFIX=$(DEVEL) -DPYTHON_EXECUTABLE=/usr/bin/python3 -DTACTILE_SHARED_DATA=$(SHARED_DATA)
 SOURCE_DEVEL := $(SOURCE_ROS) source $(DEVEL)/setup.bash;
 
-.PHONY: setup build test lint format demo demo-video clean
+.PHONY: setup build test sanitize lint format demo demo-video clean
 
 setup:
 	@$(ROOT)/scripts/setup
@@ -32,11 +32,19 @@ build: setup
 	fi
 	@$(SOURCE_DEVEL) $(CATKIN_MAKE) -j$(JOBS)
 
-test: build lint
+test: build lint sanitize
 	@rm -rf $(BUILD)/test_results
 	@$(SOURCE_DEVEL) $(CATKIN_MAKE) -j$(JOBS) tests
 	@$(SOURCE_DEVEL) $(CATKIN_MAKE) -j1 run_tests
 	@$(SOURCE_DEVEL) catkin_test_results --verbose $(BUILD)/test_results
+
+# The ROS-free cores and their gtests under AddressSanitizer + UBSan (sanitize/CMakeLists.txt, its own build
+# directory); any report or failing test fails the target.
+SANITIZE_BUILD := $(BUILD)/sanitize
+sanitize: setup
+	@cmake -S $(ROOT)/sanitize -B $(SANITIZE_BUILD) -DCMAKE_BUILD_TYPE=Sanitize >/dev/null
+	@$(MAKE) --no-print-directory -C $(SANITIZE_BUILD) -j$(JOBS)
+	@cd $(SANITIZE_BUILD) && ctest --output-on-failure
 
 lint: setup
 	@$(ROOT)/scripts/lint

@@ -19,8 +19,10 @@ catkin_package(
 
 include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
-# ROS-free core: sources, crop/resize, backoff. Shared, so the node and the nodelet see one exit status.
-add_library(${PROJECT_NAME}_core SHARED src/core/exit_status.cpp src/core/frame_processing.cpp src/core/frame_source.cpp)
+# ROS-free core: sources, crop/resize, backoff. Shared, so the node and the nodelet see one exit status. Its files
+# are listed once, in core_sources.cmake (shared with the sanitizer build).
+include(${CMAKE_CURRENT_SOURCE_DIR}/core_sources.cmake)
+add_library(${PROJECT_NAME}_core SHARED ${CORE_SOURCES})
 target_link_libraries(${PROJECT_NAME}_core ${OpenCV_LIBRARIES})
 
 add_library(${PROJECT_NAME}_nodelet src/nodelet/gelsight_nodelet.cpp)
@@ -45,8 +47,7 @@ if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
   roslaunch_add_file_check(launch)
 
-  catkin_add_gtest(${PROJECT_NAME}_core_test test/gtest_main.cpp test/frame_processing_test.cpp
-                   test/frame_source_test.cpp)
+  catkin_add_gtest(${PROJECT_NAME}_core_test ${CORE_TESTS})
   target_link_libraries(${PROJECT_NAME}_core_test ${PROJECT_NAME}_core ${OpenCV_LIBRARIES})
 
   # A synthetic 640x480 MJPG video at 30 fps, made at build time, for the replay rostests.

@@ -28,8 +28,10 @@ catkin_package(
 include_directories(include ${catkin_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIR})
 add_definitions(${PCL_DEFINITIONS})
 
-# ROS-free core: workspace crop, voxels, table plane, clusters, principal axis, extents.
-add_library(${PROJECT_NAME}_core src/core/estimator.cpp src/core/synthetic.cpp)
+# ROS-free core: workspace crop, voxels, table plane, clusters, principal axis, extents. Its files are listed once,
+# in core_sources.cmake (shared with standalone/ and the sanitizer build).
+include(${CMAKE_CURRENT_SOURCE_DIR}/core_sources.cmake)
+add_library(${PROJECT_NAME}_core ${CORE_SOURCES})
 target_link_libraries(${PROJECT_NAME}_core ${PCL_COMMON_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
                       ${PCL_SAMPLE_CONSENSUS_LIBRARIES})
 target_compile_options(${PROJECT_NAME}_core PRIVATE -O2)
@@ -72,7 +74,7 @@ if(CATKIN_ENABLE_TESTING)
   find_package(roslaunch REQUIRED)
   find_package(rostest REQUIRED)
   roslaunch_add_file_check(launch)
-  catkin_add_gtest(${PROJECT_NAME}_core_test test/gtest_main.cpp test/test_estimator.cpp)
+  catkin_add_gtest(${PROJECT_NAME}_core_test ${CORE_TESTS})
   target_link_libraries(${PROJECT_NAME}_core_test ${PROJECT_NAME}_core)
   # The simulated Kinect (tactile_sim) through the nodelet: a box and a lying cylinder, size and centre in base_link.
   add_rostest(test/sim_kinect.test DEPENDENCIES ${PROJECT_NAME}_nodelet)

@@ -23,8 +23,10 @@ catkin_package(
 
 include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
-# ROS-free core: markers, contact, onset, angle, centre of rotation.
-add_library(${PROJECT_NAME}_core src/core/detector.cpp src/core/markers.cpp src/core/motion.cpp)
+# ROS-free core: markers, contact, onset, angle, centre of rotation; input checks. Its files are listed once, in
+# core_sources.cmake (shared with the sanitizer build).
+include(${CMAKE_CURRENT_SOURCE_DIR}/core_sources.cmake)
+add_library(${PROJECT_NAME}_core ${CORE_SOURCES})
 target_link_libraries(${PROJECT_NAME}_core ${OpenCV_LIBRARIES})
 target_compile_options(${PROJECT_NAME}_core PRIVATE -O2)
 
@@ -56,7 +58,7 @@ if(CATKIN_ENABLE_TESTING)
   # A real GelSight Mini recording through driver + detector (skipped where ../shared/data is absent).
   add_rostest(test/real_video.test ARGS data_dir:=${TACTILE_SHARED_DATA} DEPENDENCIES ${PROJECT_NAME}_nodelet)
 
-  catkin_add_gtest(${PROJECT_NAME}_core_test test/gtest_main.cpp test/motion_test.cpp test/detector_test.cpp)
+  catkin_add_gtest(${PROJECT_NAME}_core_test ${CORE_TESTS})
   target_link_libraries(${PROJECT_NAME}_core_test ${PROJECT_NAME}_core ${OpenCV_LIBRARIES})
   # Two labelled grasps from the simulated lab (seed 7: both turn, a strip and a flat face), made at build time.
   set(_set ${CMAKE_CURRENT_BINARY_DIR}/test_data/sim_set)

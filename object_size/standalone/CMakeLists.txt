@@ -1,6 +1,6 @@
 # Plain CMake build of the ROS-free core, its gtest and the two tools, for work outside catkin:
 #   cmake -S object_size/standalone -B /tmp/os_build -DCMAKE_BUILD_TYPE=Release && make -C /tmp/os_build -j2
-cmake_minimum_required(VERSION 3.10)
+cmake_minimum_required(VERSION 3.12)
 project(object_size_standalone CXX)
 
 set(CMAKE_CXX_STANDARD 17)
@@ -21,7 +21,10 @@ find_library(PCL_IO_LIBRARIES NAMES pcl_io HINTS ${PCL_LIBRARY_DIRS} REQUIRED)
 find_package(Eigen3 REQUIRED)
 find_package(GTest)
 
-add_library(object_size_core ${PKG_DIR}/src/core/estimator.cpp ${PKG_DIR}/src/core/synthetic.cpp)
+include(${PKG_DIR}/core_sources.cmake)
+list(TRANSFORM CORE_SOURCES PREPEND ${PKG_DIR}/)
+list(TRANSFORM CORE_TESTS PREPEND ${PKG_DIR}/)
+add_library(object_size_core ${CORE_SOURCES})
 target_include_directories(object_size_core PUBLIC ${PKG_DIR}/include ${PCL_INCLUDE_DIRS})
 target_compile_definitions(object_size_core PUBLIC ${PCL_DEFINITIONS})
 target_link_libraries(object_size_core PUBLIC ${PCL_COMMON_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
@@ -38,7 +41,7 @@ target_compile_definitions(object_size_benchmark PRIVATE OBJECT_SIZE_DATA_DIR="$
 if(GTest_FOUND)
   enable_testing()
   # The project's shared gtest main.
-  add_executable(object_size_test ${PKG_DIR}/test/test_estimator.cpp ${PKG_DIR}/test/gtest_main.cpp)
+  add_executable(object_size_test ${CORE_TESTS})
   target_link_libraries(object_size_test object_size_core GTest::gtest)
   add_test(NAME object_size_test COMMAND object_size_test)
 endif()

@@ -89,6 +89,10 @@ enum class InputError
   kBadType,    ///< not 8-bit gray or BGR
   kBlack,      ///< mean below 5: lights off or lens covered
   kSaturated,  ///< mean above 250
+  // Found by wrapImage() (input.h), before process():
+  kBadEncoding,  ///< not bgr8, rgb8 or mono8
+  kBadSize,      ///< zero width or height, or a row step shorter than a row
+  kTruncated,    ///< less data than step x height
 };
 
 const char* toString(InputError error);

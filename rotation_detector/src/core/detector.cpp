@@ -44,6 +44,12 @@ const char* toString(InputError error)
       return "all black (sensor LEDs off or lens covered?)";
     case InputError::kSaturated:
       return "saturated (exposure too high?)";
+    case InputError::kBadEncoding:
+      return "unsupported encoding (bgr8, rgb8 or mono8)";
+    case InputError::kBadSize:
+      return "bad size (zero, or a row step shorter than a row)";
+    case InputError::kTruncated:
+      return "truncated data (less than step x height bytes)";
   }
   return "?";
 }
