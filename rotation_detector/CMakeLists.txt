@@ -59,6 +59,8 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/real_video.test ARGS data_dir:=${TACTILE_SHARED_DATA} DEPENDENCIES ${PROJECT_NAME}_nodelet)
 
   catkin_add_gtest(${PROJECT_NAME}_core_test ${CORE_TESTS})
+  # Bad images (encoding, truncated, step, black, size change) on /diagnostics with their causes and counts.
+  add_rostest(test/rejected_frames.test DEPENDENCIES ${PROJECT_NAME}_nodelet)
   target_link_libraries(${PROJECT_NAME}_core_test ${PROJECT_NAME}_core ${OpenCV_LIBRARIES})
   # Two labelled grasps from the simulated lab (seed 7: both turn, a strip and a flat face), made at build time.
   set(_set ${CMAKE_CURRENT_BINARY_DIR}/test_data/sim_set)

@@ -117,7 +117,8 @@ TEST(Input, MixedEncodingsSizesAndCorruptFramesAsTheNodeletFeedsThem)
     if (kind == 1)
       bgr.setTo(0);
     uint32_t step = 0;
-    auto buffer = std::make_unique<std::vector<uint8_t>>(toBuffer(bgr, encoding, static_cast<int>(rng() % 3) * 4, step));
+    auto buffer =
+        std::make_unique<std::vector<uint8_t>>(toBuffer(bgr, encoding, static_cast<int>(rng() % 3) * 4, step));
     RawImage raw = describe(*buffer, encoding, bgr.cols, bgr.rows, step);
     if (kind == 0)
     {

@@ -37,8 +37,8 @@ InputError wrapImage(const RawImage& raw, cv::Mat& image, std::string* detail)
   else if (raw.data == nullptr || needed > raw.size)
   {
     error = InputError::kTruncated;
-    why << raw.encoding << " " << raw.width << "x" << raw.height << ": step " << raw.step << " x height "
-        << raw.height << " = " << needed << " bytes, but the data holds " << (raw.data ? raw.size : 0);
+    why << raw.encoding << " " << raw.width << "x" << raw.height << ": step " << raw.step << " x height " << raw.height
+        << " = " << needed << " bytes, but the data holds " << (raw.data ? raw.size : 0);
   }
   if (error != InputError::kNone)
   {

@@ -6,9 +6,12 @@
  * Threading: the image callback, the reset service, reconfigure and the diagnostics timer may run on different
  * threads of the nodelet manager; the detector is behind mutex_.
  */
+#include <array>
 #include <chrono>
+#include <deque>
 #include <memory>
 #include <mutex>
+#include <sstream>
 #include <string>
 
 #include <cv_bridge/cv_bridge.h>
@@ -25,6 +28,7 @@
 #include "rotation_detector/ThresholdsConfig.h"
 #include "rotation_detector/RotationState.h"
 #include "rotation_detector/detector.h"
+#include "rotation_detector/input.h"
 
 namespace rotation_detector
 {
@@ -48,6 +52,16 @@ private:
       NODELET_FATAL("Bad parameter: %s. The detector does not start; fix the parameter and reload.", error.c_str());
       return;
     }
+    pnh.param("expected_rate", expected_rate_, 25.0);
+    pnh.param("diagnostic_window", diagnostic_window_, 5.0);
+    if (!(expected_rate_ > 0) || !(diagnostic_window_ > 0 && diagnostic_window_ <= 60))
+    {
+      NODELET_FATAL(
+          "Bad parameter: ~expected_rate must be > 0 fps (is %g) and ~diagnostic_window in (0, 60] s (is "
+          "%g). The detector does not start; fix the parameter and reload.",
+          expected_rate_, diagnostic_window_);
+      return;
+    }
     detector_ = std::make_unique<RotationDetector>(config);
 
     // With the private node handle and an external mutex (a default server would land in the manager's
@@ -59,7 +73,6 @@ private:
     updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
     updater_->setHardwareID(nh.resolveName("image"));
     updater_->add("Rotation detector", this, &RotationDetectorNodelet::diagnose);
-    pnh.param("expected_rate", expected_rate_, 25.0);
     min_rate_ = expected_rate_ * 0.8;
     max_rate_ = expected_rate_ * 1.2;
     input_diagnostic_ = std::make_unique<diagnostic_updater::TopicDiagnostic>(
@@ -149,57 +162,61 @@ private:
 
   void onImage(const sensor_msgs::ImageConstPtr& msg)
   {
-    input_diagnostic_->tick(msg->header.stamp);
     last_image_ = ros::WallTime::now();
-    cv_bridge::CvImageConstPtr image;
-    try
-    {
-      if (msg->encoding == enc::BGR8 || msg->encoding == enc::MONO8)
-      {
-        image = cv_bridge::toCvShare(msg);  // zero copy
-      }
-      else if (msg->encoding == enc::RGB8)
-      {
-        image = cv_bridge::toCvShare(msg, enc::BGR8);
-      }
-      else
-      {
-        ++dropped_;
-        NODELET_ERROR_THROTTLE(5.0, "Dropped a %s image on %s: the detector takes bgr8, rgb8 or mono8",
-                               msg->encoding.c_str(), subscriber_.getTopic().c_str());
-        return;
-      }
-    }
-    catch (const cv_bridge::Exception& e)
-    {
-      ++dropped_;
-      NODELET_ERROR_THROTTLE(5.0, "Dropped an image on %s: %s (size %ux%u, step %u, %zu bytes)",
-                             subscriber_.getTopic().c_str(), e.what(), msg->width, msg->height, msg->step,
-                             msg->data.size());
-      return;
-    }
+    // Checked against its encoding, size and step, then wrapped without a copy (rgb8 is converted): the core
+    // keeps nothing of the message once process() returns.
+    RawImage raw;
+    raw.encoding = msg->encoding;
+    raw.width = msg->width;
+    raw.height = msg->height;
+    raw.step = msg->step;
+    raw.data = msg->data.data();
+    raw.size = msg->data.size();
+    cv::Mat image;
+    std::string detail;
+    const InputError wrapped = wrapImage(raw, image, &detail);
 
     std::lock_guard<std::mutex> lock(mutex_);
+    if (wrapped != InputError::kNone)
+    {
+      reject(wrapped, detail);
+      NODELET_ERROR_THROTTLE(5.0,
+                             "Dropped an image on %s: %s. Fix the publisher: bgr8, rgb8 or mono8 with step x height "
+                             "bytes of data (see /diagnostics for the counts)",
+                             subscriber_.getTopic().c_str(), detail.c_str());
+      return;
+    }
     const auto t0 = std::chrono::steady_clock::now();
-    const Result r = detector_->process(image->image, msg->header.stamp.toSec());
+    const Result r = detector_->process(image, msg->header.stamp.toSec());
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     ms_mean_ = ms_mean_ <= 0 ? ms : 0.95 * ms_mean_ + 0.05 * ms;
     if (r.error != InputError::kNone)
     {
-      ++dropped_;
-      NODELET_WARN_THROTTLE(5.0, "Dropped a frame on %s: %s", subscriber_.getTopic().c_str(), toString(r.error));
+      reject(r.error, std::string(toString(r.error)) + " (" + std::to_string(image.cols) + "x" +
+                          std::to_string(image.rows) + " " + msg->encoding + ")");
+      NODELET_WARN_THROTTLE(5.0, "Dropped a frame on %s: %s; check the GelSight's LEDs, lens and exposure",
+                            subscriber_.getTopic().c_str(), toString(r.error));
       return;
     }
+    // The input rate counts processed frames only (rejected ones are counted per cause above).
+    input_diagnostic_->tick(msg->header.stamp);
+    ++processed_;
+    last_processed_ = std::chrono::steady_clock::now();
     if (r.rereferenced)
     {
-      NODELET_WARN("The image size changed to %dx%d: contact forgotten, taking a new reference", image->image.cols,
-                   image->image.rows);
+      ++size_changes_;
+      last_size_change_time_ = last_processed_;
+      last_size_change_ = std::to_string(image.cols) + "x" + std::to_string(image.rows);
+      NODELET_WARN(
+          "The image size on %s changed to %dx%d: contact forgotten, taking a new reference (keep the gel "
+          "free); a camera that changes its size mid-grasp needs a fixed ~width/~height in its driver",
+          subscriber_.getTopic().c_str(), image.cols, image.rows);
     }
     last_ = r;
     state_publisher_.publish(toMessage(r, msg->header));
     if (debug_publisher_.getNumSubscribers() > 0)
     {
-      publishDebug(image->image, r, msg->header);
+      publishDebug(image, r, msg->header);
     }
   }
 
@@ -277,6 +294,52 @@ private:
     }
   }
 
+  /// Counts a dropped frame under its cause (mutex_ held).
+  void reject(InputError cause, const std::string& detail)
+  {
+    ++dropped_;
+    ++rejected_[static_cast<size_t>(cause)];
+    last_rejection_ = detail;
+    recent_rejections_.emplace_back(std::chrono::steady_clock::now(), cause);
+    if (recent_rejections_.size() > 100000)
+      recent_rejections_.pop_front();
+  }
+
+  /// Frames rejected within the last ~diagnostic_window seconds: WARN naming each cause and its count, ERROR when
+  /// no frame at all was processed in that time; a size change in it: WARN (mutex_ held).
+  void diagnoseInput(diagnostic_updater::DiagnosticStatusWrapper& stat)
+  {
+    const auto now = std::chrono::steady_clock::now();
+    const auto since = now - std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                 std::chrono::duration<double>(diagnostic_window_));
+    while (!recent_rejections_.empty() && recent_rejections_.front().first < since)
+      recent_rejections_.pop_front();
+    std::array<uint64_t, kCauses> counts{};
+    for (const auto& r : recent_rejections_)
+      ++counts[static_cast<size_t>(r.second)];
+    std::ostringstream causes;
+    for (size_t i = 0; i < counts.size(); ++i)
+    {
+      if (counts[i] > 0)
+        causes << (causes.tellp() > 0 ? ", " : "") << counts[i] << " " << toString(static_cast<InputError>(i));
+    }
+    if (!recent_rejections_.empty())
+    {
+      const bool none_processed = processed_ == 0 || last_processed_ < since;
+      std::ostringstream m;
+      m << recent_rejections_.size() << " frames rejected in the last " << diagnostic_window_ << " s"
+        << (none_processed ? ", none processed" : "") << ": " << causes.str() << "; last: " << last_rejection_;
+      stat.mergeSummary(
+          none_processed ? diagnostic_msgs::DiagnosticStatus::ERROR : diagnostic_msgs::DiagnosticStatus::WARN, m.str());
+    }
+    if (size_changes_ > 0 && last_size_change_time_ >= since)
+    {
+      stat.mergeSummaryf(diagnostic_msgs::DiagnosticStatus::WARN,
+                         "image size changed to %s (%llu times in all): contact forgotten, new reference",
+                         last_size_change_.c_str(), static_cast<unsigned long long>(size_changes_));
+    }
+  }
+
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -300,8 +363,16 @@ private:
     stat.add("markers tracked", last_.markers_tracked);
     stat.add("markers in the reference", total);
     stat.add("contact markers", last_.contact_markers);
+    diagnoseInput(stat);
     stat.add("processing time (ms per frame)", ms_mean_);
+    stat.add("frames processed", processed_);
     stat.add("frames dropped", dropped_);
+    for (size_t i = 1; i < rejected_.size(); ++i)
+    {
+      stat.add(std::string("rejected: ") + toString(static_cast<InputError>(i)), rejected_[i]);
+    }
+    stat.add("last rejected frame", last_rejection_.empty() ? std::string("none") : last_rejection_);
+    stat.add("image size changes", size_changes_);
   }
 
   std::unique_ptr<RotationDetector> detector_;
@@ -309,6 +380,15 @@ private:
   Result last_;
   double ms_mean_ = 0.0;
   uint64_t dropped_ = 0;
+  uint64_t processed_ = 0;
+  std::chrono::steady_clock::time_point last_processed_, last_size_change_time_;
+  static constexpr size_t kCauses = static_cast<size_t>(InputError::kTruncated) + 1;
+  std::array<uint64_t, kCauses> rejected_{};  // per InputError, in all
+  std::deque<std::pair<std::chrono::steady_clock::time_point, InputError>> recent_rejections_;
+  std::string last_rejection_;
+  uint64_t size_changes_ = 0;
+  std::string last_size_change_;
+  double diagnostic_window_ = 5.0;
   ros::WallTime last_image_;
 
   boost::recursive_mutex reconfigure_mutex_;
