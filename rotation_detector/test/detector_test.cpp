@@ -304,6 +304,112 @@ TEST(Detector, ResultsDoNotDependOnTheCallersBufferAfterTheCall)
   }
 }
 
+// Issue 12: random-pixel frames right after a reset made a reference of ~2400 "markers"; the real rotation that
+// followed was never seen. The reference is validated and retaken from the next clean frames.
+TEST(Detector, NoiseRightAfterAResetDoesNotBlindTheAttempt)
+{
+  Gel gel;
+  RotationDetector d;
+  grasp(d, gel, 4,
+        [](int, double& a, cv::Point2d& s, double& sp)
+        {
+          a = 0;
+          s = {};
+          sp = 0;
+        });
+  const int grid = static_cast<int>(d.tracks().size());
+  ASSERT_GE(grid, 40);
+  d.reset();
+  cv::Mat noise(240, 320, CV_8UC3);
+  for (int i = 0; i < 4; ++i)
+  {
+    cv::randu(noise, 0, 256);
+    const Result r = d.process(noise, 10.0 + i * 0.04);
+    EXPECT_EQ(r.error, InputError::kNone);
+    EXPECT_EQ(r.state, State::kNoContact) << "no contact, let alone a stable one, without a reference";
+    EXPECT_FALSE(r.referenced) << "frame " << i << ": a reference of " << d.tracks().size() << " markers";
+    EXPECT_EQ(r.markers_tracked, 0);
+  }
+  EXPECT_NE(d.last().reference_error, ReferenceError::kNone);
+  EXPECT_FALSE(d.last().reference_detail.empty());
+  const auto r = grasp(d, gel, 20,
+                       [](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         a = -0.5 * kDeg * k;
+                         s = {};
+                         sp = 0;
+                       });
+  EXPECT_EQ(static_cast<int>(d.tracks().size()), grid);
+  EXPECT_EQ(r.back().reference_error, ReferenceError::kNone);
+  EXPECT_EQ(r.back().state, State::kRotating);
+  EXPECT_NEAR(r.back().angle, -10.0 * kDeg, 0.3 * kDeg);
+  EXPECT_TRUE(r.back().unstable);
+}
+
+TEST(Detector, AFrozenNoiseFrameIsNotAGrid)
+{
+  // The same random frame three times: still, so only the grid check can refuse it.
+  Gel gel;
+  RotationDetector d;
+  cv::Mat noise(240, 320, CV_8UC3);
+  cv::randu(noise, 0, 256);
+  for (int i = 0; i < 3; ++i)
+    d.process(noise, i * 0.04);
+  EXPECT_FALSE(d.last().referenced);
+  EXPECT_EQ(d.last().reference_error, ReferenceError::kNotAGrid) << d.last().reference_detail;
+  EXPECT_EQ(d.last().reference_refusals, 1);
+  for (int i = 0; i < 3; ++i)
+    d.process(gel.frame(false, 0, {}, 0, i), 1.0 + i * 0.04);
+  EXPECT_TRUE(d.last().referenced);
+  EXPECT_EQ(d.last().reference_error, ReferenceError::kNone);
+  EXPECT_EQ(d.tracks().size(), 63u);
+}
+
+TEST(Detector, AnotherGridIsRefusedUntilItRepeats)
+{
+  Gel gel, denser(320, 240, 12, 16);
+  DetectorConfig c;
+  RotationDetector d(c);
+  for (int i = 0; i < 4; ++i)
+    d.process(gel.frame(false, 0, {}, 0, i), i * 0.04);
+  ASSERT_EQ(d.tracks().size(), 63u);
+  d.reset();
+  // Refused reference_retries - 1 times (3 frames each), then taken as the new grid.
+  for (int i = 0; i < 3 * (c.reference_retries - 1); ++i)
+  {
+    const Result r = d.process(denser.frame(false, 0, {}, 0, i), 1.0 + i * 0.04);
+    EXPECT_FALSE(r.referenced) << i;
+    if (i % 3 == 2)
+    {
+      EXPECT_EQ(r.reference_error, ReferenceError::kGridChanged) << r.reference_detail;
+      EXPECT_NE(r.reference_detail.find("the grid learnt before: 63"), std::string::npos) << r.reference_detail;
+    }
+  }
+  for (int i = 0; i < 3; ++i)
+    d.process(denser.frame(false, 0, {}, 0, 50 + i), 2.0 + i * 0.04);
+  EXPECT_TRUE(d.last().referenced);
+  EXPECT_EQ(d.tracks().size(), 192u);
+}
+
+TEST(Detector, TheConfiguredGridIsEnforced)
+{
+  Gel gel;
+  DetectorConfig c;
+  c.expected_markers = 140;
+  RotationDetector d(c);
+  for (int i = 0; i < 9; ++i)
+    d.process(gel.frame(false, 0, {}, 0, i), i * 0.04);
+  EXPECT_FALSE(d.last().referenced);
+  EXPECT_EQ(d.last().reference_error, ReferenceError::kGridMismatch);
+  EXPECT_EQ(d.last().reference_refusals, 3);
+  EXPECT_NE(d.last().reference_detail.find("63 dots"), std::string::npos) << d.last().reference_detail;
+  c.expected_markers = 63;
+  d.setConfig(c);
+  for (int i = 0; i < 3; ++i)
+    d.process(gel.frame(false, 0, {}, 0, 20 + i), 1.0 + i * 0.04);
+  EXPECT_TRUE(d.last().referenced);
+}
+
 TEST(Config, BadValuesAreNamed)
 {
   DetectorConfig c;
@@ -313,5 +419,11 @@ TEST(Config, BadValuesAreNamed)
   c = DetectorConfig();
   c.onset_angle = 10 * kDeg;
   EXPECT_NE(c.validate().find("onset_angle"), std::string::npos);
+  c = DetectorConfig();
+  c.reference_max_spread = -1;
+  EXPECT_NE(c.validate().find("reference_max_spread"), std::string::npos);
+  c = DetectorConfig();
+  c.expected_markers = -3;
+  EXPECT_NE(c.validate().find("expected_markers"), std::string::npos);
   EXPECT_EQ(DetectorConfig().validate(), "");
 }

@@ -9,7 +9,9 @@ import numpy as np
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from rotation_detector.msg import RotationState
 from sensor_msgs.msg import Image
+from std_srvs.srv import Trigger
 
 TOPIC = '/gelsight/image_raw'
 RATE = 10.0
@@ -52,7 +54,9 @@ class RejectedFramesTest(unittest.TestCase):
         self.lock = threading.Lock()
         self.detector = None  # the last "Rotation detector" status
         self.rate = None  # the last input topic status
+        self.states = []
         rospy.Subscriber('/diagnostics', DiagnosticArray, self.on_diagnostics, queue_size=50)
+        rospy.Subscriber('/gelsight/rotation_state', RotationState, self.on_state, queue_size=100)
         self.pub = rospy.Publisher(TOPIC, Image, queue_size=50)
         deadline = time.monotonic() + 20
         while time.monotonic() < deadline and self.pub.get_num_connections() == 0:
@@ -66,6 +70,10 @@ class RejectedFramesTest(unittest.TestCase):
                     self.detector = (rospy.get_time(), s)
                 elif s.name.endswith('topic status') and 'image_raw' in s.name:
                     self.rate = (rospy.get_time(), s)
+
+    def on_state(self, msg):
+        with self.lock:
+            self.states.append(msg)
 
     def publish(self, make, n):
         for i in range(n):
@@ -132,12 +140,36 @@ class RejectedFramesTest(unittest.TestCase):
         self.publish(lambda i: message(gel(640, 480, 10, 14, seed=i)), 5)
         self.wait_status(lambda s, v: s.level == DiagnosticStatus.WARN and 'size changed to 640x480' in s.message,
                          'size change')
+        self.recover(640, 480)
+
+        # Random pixels right after a reset: the reference is refused (WARN naming why), the states claim no contact
+        # and no markers, and the detector retakes it from the good frames that follow.
+        rospy.wait_for_service('/gelsight/rotation_detector/reset', timeout=5)
+        self.assertTrue(rospy.ServiceProxy('/gelsight/rotation_detector/reset', Trigger)().success)
+        with self.lock:
+            self.states = []
+        noise = np.random.RandomState(5)
+        self.publish(lambda i: message(noise.randint(0, 256, (480, 640, 3)).astype(np.uint8)), 6)
+        status, values = self.wait_status(
+            lambda s, v: s.level == DiagnosticStatus.WARN and 'reference refused' in s.message, 'noise after a reset')
+        rospy.loginfo('noise after a reset: "%s"', status.message)
+        self.assertIn('refused: ', values['reference'])
+        with self.lock:
+            states = list(self.states)
+        self.assertEqual(len(states), 6)
+        self.assertTrue(all(m.state == RotationState.NO_CONTACT and m.markers_tracked == 0 for m in states))
+        self.recover(640, 480)
+        with self.lock:
+            self.assertGreater(self.states[-1].markers_tracked, 100)
+
+    def recover(self, width, height):
+        """Good frames until the detector's status is OK."""
         stop = threading.Event()
 
         def keep_publishing():
             i = 0
             while not stop.is_set():
-                self.pub.publish(message(gel(640, 480, 10, 14, seed=i % 8)))
+                self.pub.publish(message(gel(width, height, 10, 14, seed=i % 8)))
                 i += 1
                 time.sleep(1.0 / RATE)
         thread = threading.Thread(target=keep_publishing)

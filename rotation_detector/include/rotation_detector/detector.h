@@ -50,7 +50,17 @@ struct DetectorConfig
   Estimator estimator = Estimator::kRigid;
   double rotation_threshold = 5.0 * M_PI / 180.0;  ///< |angle| that makes a ROTATING grasp unstable
   int reference_frames = 3;                        ///< frames averaged into the reference M0
-  double drift_rate = 0.05;                        ///< weight of each contact-free frame in M0 (lighting drift)
+  // A reference is refused (and retaken from the next frames) when it is not a plausible marker grid:
+  /// Grey levels: largest mean |frame - M0| of an averaged frame (sensor noise ~1, real recordings that start in
+  /// contact up to ~7.4, random pixels ~33); 0 = off.
+  double reference_max_change = 12.0;
+  /// Interquartile range / median of the dots' nearest-neighbour distances (simulated grids <= 0.04, real
+  /// recordings <= 0.14, random pixels ~0.31); 0 = off.
+  double reference_max_spread = 0.22;
+  int expected_markers =
+      0;  ///< the gel's grid (e.g. 63 for 7x9); a reference outside 0.5..1.5 x it is refused; 0 = any
+  int reference_retries = 3;  ///< references in a row unlike the grid learnt before (same size) before it is taken
+  double drift_rate = 0.05;   ///< weight of each contact-free frame in M0 (lighting drift)
 
   double contact_threshold = 0.0;   ///< grey levels of |I - M0| for contact; 0 = from the noise (>= 6)
   double contact_min_area = 0.004;  ///< share of the image a contact must cover
@@ -97,6 +107,19 @@ enum class InputError
 
 const char* toString(InputError error);
 
+/// Why a reference was refused (Result::reference_error); the detector retakes it from the next frames.
+enum class ReferenceError
+{
+  kNone,
+  kTooFewMarkers,  ///< fewer than 4 dots: unlit, out of focus, covered
+  kUnsteady,       ///< the averaged frames differ by more than reference_max_change (noise, flicker, a touch)
+  kNotAGrid,       ///< the dots are not a grid: irregular spacing, dots as large as the gaps, or under 4 px apart
+  kGridMismatch,   ///< not expected_markers (within 0.5..1.5 x)
+  kGridChanged,    ///< unlike the grid learnt before at this size (count, spacing, dot size); taken once it repeats
+};
+
+const char* toString(ReferenceError error);
+
 /// The verdict on one frame.
 struct Result
 {
@@ -122,7 +145,12 @@ struct Result
   double stable_stamp = 0.0;
   double onset_stamp = 0.0;
   int64_t frame = 0;        ///< frames processed since the reference
-  bool referenced = false;  ///< the reference M0 is taken
+  bool referenced = false;  ///< the reference M0 is taken (and valid): until then state is kNoContact, 0 markers
+  /// Not kNone while the last reference taken since reset() was refused (referenced is false); the next frames make
+  /// a new one. reference_detail says why, with the figures; reference_refusals counts them since reset().
+  ReferenceError reference_error = ReferenceError::kNone;
+  std::string reference_detail;
+  int reference_refusals = 0;
 };
 
 /// The pipeline's state across frames. Not thread-safe (one caller at a time). It never keeps a view of a
@@ -160,6 +188,10 @@ public:
 
 private:
   void takeReference(double stamp);
+  /// kNone when @p grid (and the averaged frames' @p change) is a plausible reference, else why in @p why.
+  ReferenceError checkReference(const GridStats& grid, double change, std::string& why);
+  /// Largest mean |gain x frame - mean| over the frames averaged into the reference (grey levels).
+  double referenceChange(const cv::Mat& mean_gray) const;
   void updateContact(const cv::Mat& bgr, const cv::Mat& dot_mask);
   void enterStable(double stamp);
   void measure(Result& r, double stamp);
@@ -169,10 +201,17 @@ private:
   MarkerTracker tracker_;
   cv::Size size_;
   int reference_count_ = 0;
-  cv::Mat reference_sum_;   // CV_32FC3
-  cv::Mat reference_;       // CV_32FC3, M0
-  cv::Mat reference_u8_;    // CV_8UC3
-  cv::Mat reference_dots_;  // CV_8U, dilated dot mask of M0
+  cv::Mat reference_sum_;                 // CV_32FC3
+  cv::Mat reference_;                     // CV_32FC3, M0
+  cv::Mat reference_u8_;                  // CV_8UC3
+  cv::Mat reference_dots_;                // CV_8U, dilated dot mask of M0
+  std::vector<cv::Mat> reference_grays_;  // copies of the frames being averaged (gray), for their stability
+  ReferenceError reference_error_ = ReferenceError::kNone;
+  std::string reference_detail_;
+  int reference_refusals_ = 0;
+  int grid_changed_run_ = 0;  // references in a row unlike previous_grid_
+  GridStats previous_grid_;   // of the last accepted reference, kept across reset()
+  cv::Size previous_size_;
   double noise_ = 2.0;
 
   cv::Mat gray_, dots_, diff_, valid_, smooth_, norm_, contact_mask_, work_;

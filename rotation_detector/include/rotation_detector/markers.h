@@ -5,6 +5,7 @@
  */
 #pragma once
 
+#include <cmath>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -90,5 +91,20 @@ private:
 
 /// Median distance from each point to its nearest neighbour (the grid spacing of a marker set), 0 if < 2.
 double medianNearestDistance(const std::vector<cv::Point2d>& points);
+
+/// What a set of dots looks like as a marker grid: the figures a reference is validated with.
+struct GridStats
+{
+  int count = 0;
+  double spacing = 0.0;   ///< px, median nearest-neighbour distance
+  double spread = 0.0;    ///< interquartile range of the nearest-neighbour distances / their median: ~0.05 for
+                          ///< a grid (square or hexagonal, also distorted), ~0.5 for dots at random
+  double dot_area = 0.0;  ///< px^2, median
+  /// Median dot diameter (of a disc of dot_area) / spacing: a dot is smaller than the gap between dots.
+  double dotShare() const { return spacing > 0 ? 2.0 * std::sqrt(dot_area / M_PI) / spacing : 0.0; }
+};
+
+/// The grid figures of @p blobs (all zero below two).
+GridStats gridStats(const std::vector<Blob>& blobs);
 
 }  // namespace rotation_detector

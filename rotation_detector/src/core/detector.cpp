@@ -54,6 +54,26 @@ const char* toString(InputError error)
   return "?";
 }
 
+const char* toString(ReferenceError error)
+{
+  switch (error)
+  {
+    case ReferenceError::kNone:
+      return "ok";
+    case ReferenceError::kTooFewMarkers:
+      return "too few marker dots";
+    case ReferenceError::kUnsteady:
+      return "the frames averaged were not still";
+    case ReferenceError::kNotAGrid:
+      return "not a marker grid";
+    case ReferenceError::kGridMismatch:
+      return "not the configured grid (expected_markers)";
+    case ReferenceError::kGridChanged:
+      return "unlike the grid learnt before";
+  }
+  return "?";
+}
+
 std::string DetectorConfig::validate() const
 {
   std::ostringstream e;
@@ -61,6 +81,14 @@ std::string DetectorConfig::validate() const
     e << "rotation_threshold must be in (0, pi/2) rad";
   else if (reference_frames < 1 || reference_frames > 100)
     e << "reference_frames must be in [1, 100]";
+  else if (!(reference_max_change >= 0 && reference_max_change <= 255))
+    e << "reference_max_change must be in [0, 255] grey levels (0 = off)";
+  else if (!(reference_max_spread >= 0 && reference_max_spread <= 10))
+    e << "reference_max_spread must be in [0, 10] (0 = off)";
+  else if (expected_markers < 0 || expected_markers > 100000)
+    e << "expected_markers must be in [0, 100000] (0 = any)";
+  else if (reference_retries < 1 || reference_retries > 100)
+    e << "reference_retries must be in [1, 100]";
   else if (!(drift_rate >= 0 && drift_rate <= 1))
     e << "drift_rate must be in [0, 1]";
   else if (contact_threshold < 0 || contact_threshold > 255)
@@ -110,6 +138,10 @@ void RotationDetector::reset()
   reference_count_ = 0;
   reference_sum_.release();
   reference_.release();
+  reference_grays_.clear();
+  reference_error_ = ReferenceError::kNone;
+  reference_detail_.clear();
+  reference_refusals_ = 0;
   markers_.forget();
   tracker_ = MarkerTracker();
   contact_run_ = release_run_ = contact_frame_count_ = onset_run_ = 0;
@@ -175,6 +207,7 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
       reference_sum_ = cv::Mat::zeros(bgr.size(), CV_32FC3);
     }
     reference_sum_ += f;
+    reference_grays_.push_back(gray.clone());  // a copy: gray may be the caller's buffer
     if (++reference_count_ >= config_.reference_frames)
     {
       takeReference(stamp);
@@ -182,6 +215,9 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
     const bool rereferenced = r.rereferenced;
     r = Result();
     r.referenced = !reference_.empty();
+    r.reference_error = reference_error_;
+    r.reference_detail = reference_detail_;
+    r.reference_refusals = reference_refusals_;
     last_ = r;
     r.rereferenced = rereferenced;
     return r;
@@ -281,19 +317,115 @@ void RotationDetector::takeReference(double stamp)
   reference_.convertTo(reference_u8_, CV_8UC3);
   cv::Mat gray;
   cv::cvtColor(reference_u8_, gray, cv::COLOR_BGR2GRAY);
+  const double change = referenceChange(gray);
+  reference_grays_.clear();
   std::vector<Blob> blobs = markers_.detect(gray);
+  std::string why;
+  ReferenceError error = ReferenceError::kNone;
+  GridStats grid;
   if (!markers_.learn(blobs))
   {
-    // Too few dots to learn from: try again with the next frames.
+    error = ReferenceError::kTooFewMarkers;
+    why = std::to_string(blobs.size()) + " dots in the reference, at least 4 needed";
+  }
+  else
+  {
+    blobs = markers_.detect(gray, &reference_dots_);
+    grid = gridStats(blobs);
+    error = checkReference(grid, change, why);
+  }
+  if (error != ReferenceError::kNone)
+  {
+    // Not a reference to measure against: retake it from the next frames.
+    markers_.forget();
     reference_.release();
     reference_sum_.release();
     reference_count_ = 0;
+    reference_error_ = error;
+    reference_detail_ = why;
+    ++reference_refusals_;
     return;
   }
-  blobs = markers_.detect(gray, &reference_dots_);
   cv::dilate(reference_dots_, reference_dots_, cv::Mat(), cv::Point(-1, -1), 2);
   tracker_.reset(blobs);
   noise_ = 2.0;
+  reference_error_ = ReferenceError::kNone;
+  reference_detail_.clear();
+  grid_changed_run_ = 0;
+  previous_grid_ = grid;
+  previous_size_ = size_;
+}
+
+double RotationDetector::referenceChange(const cv::Mat& mean_gray) const
+{
+  double worst = 0.0;
+  const double level = cv::mean(mean_gray)[0];
+  cv::Mat mean_f, frame_f, diff;
+  mean_gray.convertTo(mean_f, CV_32F);
+  for (const cv::Mat& frame : reference_grays_)
+  {
+    // A global gain first: LED flicker changes the whole image alike and is followed anyway.
+    const double frame_level = cv::mean(frame)[0];
+    frame.convertTo(frame_f, CV_32F, frame_level > 1.0 ? level / frame_level : 1.0);
+    cv::absdiff(frame_f, mean_f, diff);
+    worst = std::max(worst, cv::mean(diff)[0]);
+  }
+  return worst;
+}
+
+ReferenceError RotationDetector::checkReference(const GridStats& g, double change, std::string& why)
+{
+  char text[400];
+  if (config_.reference_max_change > 0 && change > config_.reference_max_change)
+  {
+    std::snprintf(text, sizeof(text),
+                  "the %d frames averaged differ from their mean by %.1f grey levels (at most %.1f, "
+                  "reference_max_change): noise, flicker or a touch",
+                  config_.reference_frames, change, config_.reference_max_change);
+    why = text;
+    return ReferenceError::kUnsteady;
+  }
+  if (g.count < 4)
+  {
+    why = std::to_string(g.count) + " dots in the reference, at least 4 needed";
+    return ReferenceError::kTooFewMarkers;
+  }
+  // A marker grid: regular nearest-neighbour distances, dots clearly smaller than the gaps, a few pixels apart.
+  const bool irregular = config_.reference_max_spread > 0 && g.spread > config_.reference_max_spread;
+  if (irregular || g.spacing < 4.0 || g.dotShare() < 0.1 || g.dotShare() > 0.8)
+  {
+    std::snprintf(text, sizeof(text),
+                  "%d dots %.1f px apart (at least 4), spacing spread %.2f (at most %.2f, reference_max_spread), dots "
+                  "%.2f of the spacing wide (0.1 to 0.8)",
+                  g.count, g.spacing, g.spread, config_.reference_max_spread, g.dotShare());
+    why = text;
+    return ReferenceError::kNotAGrid;
+  }
+  if (config_.expected_markers > 0 &&
+      (g.count < 0.5 * config_.expected_markers || g.count > 1.5 * config_.expected_markers))
+  {
+    std::snprintf(text, sizeof(text), "%d dots; the configured grid has %d (expected_markers, 0.5 to 1.5 x)", g.count,
+                  config_.expected_markers);
+    why = text;
+    return ReferenceError::kGridMismatch;
+  }
+  if (previous_grid_.count > 0 && previous_size_ == size_)
+  {
+    const GridStats& p = previous_grid_;
+    const double count = static_cast<double>(g.count) / p.count, spacing = g.spacing / p.spacing,
+                 area = g.dot_area / std::max(1.0, p.dot_area);
+    const bool unlike = count < 0.5 || count > 2.0 || spacing < 0.8 || spacing > 1.25 || area < 1.0 / 3 || area > 3.0;
+    if (unlike && ++grid_changed_run_ < config_.reference_retries)
+    {
+      std::snprintf(text, sizeof(text),
+                    "%d dots %.1f px apart, %.0f px^2 each; the grid learnt before: %d, %.1f px, %.0f px^2 (taken as "
+                    "the new grid after %d such references in a row, reference_retries)",
+                    g.count, g.spacing, g.dot_area, p.count, p.spacing, p.dot_area, config_.reference_retries);
+      why = text;
+      return ReferenceError::kGridChanged;
+    }
+  }
+  return ReferenceError::kNone;
 }
 
 void RotationDetector::updateContact(const cv::Mat& bgr, const cv::Mat& dot_mask)

@@ -45,6 +45,39 @@ double medianNearestDistance(const std::vector<cv::Point2d>& points)
   return median(nearest);
 }
 
+GridStats gridStats(const std::vector<Blob>& blobs)
+{
+  GridStats g;
+  g.count = static_cast<int>(blobs.size());
+  if (blobs.size() < 2)
+  {
+    return g;
+  }
+  std::vector<double> nearest, areas;
+  nearest.reserve(blobs.size());
+  areas.reserve(blobs.size());
+  for (size_t i = 0; i < blobs.size(); ++i)
+  {
+    double best = std::numeric_limits<double>::max();
+    for (size_t j = 0; j < blobs.size(); ++j)
+    {
+      if (i != j)
+      {
+        const cv::Point2d d = blobs[i].center - blobs[j].center;
+        best = std::min(best, d.dot(d));
+      }
+    }
+    nearest.push_back(std::sqrt(best));
+    areas.push_back(blobs[i].area);
+  }
+  std::sort(nearest.begin(), nearest.end());
+  const size_t n = nearest.size();
+  g.spacing = nearest[n / 2];
+  g.spread = g.spacing > 0 ? (nearest[(3 * n) / 4] - nearest[n / 4]) / g.spacing : 0.0;
+  g.dot_area = median(areas);
+  return g;
+}
+
 std::vector<Blob> MarkerDetector::detect(const cv::Mat& gray, cv::Mat* dot_mask)
 {
   CV_Assert(gray.type() == CV_8UC1);

@@ -47,7 +47,17 @@ private:
     readParameters(pnh, defaults);
     DetectorConfig config;
     std::string error;
-    if (!toCore(defaults, config, error))
+    bool usable = toCore(defaults, config, error);
+    if (usable)
+    {
+      // The reference's validation (not on reconfigure: kept from here on).
+      pnh.param("expected_markers", config.expected_markers, config.expected_markers);
+      pnh.param("reference_max_change", config.reference_max_change, config.reference_max_change);
+      pnh.param("reference_max_spread", config.reference_max_spread, config.reference_max_spread);
+      error = config.validate();
+      usable = error.empty();
+    }
+    if (!usable)
     {
       NODELET_FATAL("Bad parameter: %s. The detector does not start; fix the parameter and reload.", error.c_str());
       return;
@@ -202,6 +212,19 @@ private:
     input_diagnostic_->tick(msg->header.stamp);
     ++processed_;
     last_processed_ = std::chrono::steady_clock::now();
+    if (r.reference_error != ReferenceError::kNone)
+    {
+      NODELET_WARN_THROTTLE(2.0,
+                            "Reference refused on %s (%d since the reset): %s: %s. Keep the gel free and still; it is "
+                            "retaken from the next frames (NO_CONTACT, 0 markers tracked until then)",
+                            subscriber_.getTopic().c_str(), r.reference_refusals, toString(r.reference_error),
+                            r.reference_detail.c_str());
+    }
+    else if (r.referenced && !last_.referenced && r.reference_refusals > 0)
+    {
+      NODELET_INFO("Reference taken on %s after %d refused: %zu markers", subscriber_.getTopic().c_str(),
+                   r.reference_refusals, detector_->tracks().size());
+    }
     if (r.rereferenced)
     {
       ++size_changes_;
@@ -344,7 +367,14 @@ private:
   {
     std::lock_guard<std::mutex> lock(mutex_);
     const int total = static_cast<int>(detector_->tracks().size());
-    if (!last_.referenced)
+    if (last_.reference_error != ReferenceError::kNone)
+    {
+      stat.summaryf(diagnostic_msgs::DiagnosticStatus::WARN,
+                    "reference refused (%d since the reset), %s: %s; keep the gel free and still, it is retaken from "
+                    "the next frames",
+                    last_.reference_refusals, toString(last_.reference_error), last_.reference_detail.c_str());
+    }
+    else if (!last_.referenced)
     {
       stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "taking the reference (keep the gel free)");
     }
@@ -362,6 +392,11 @@ private:
     stat.add("angle (deg)", last_.angle * 180.0 / M_PI);
     stat.add("markers tracked", last_.markers_tracked);
     stat.add("markers in the reference", total);
+    stat.add("reference", last_.referenced ? std::string("valid")
+                          : last_.reference_error != ReferenceError::kNone
+                              ? std::string("refused: ") + toString(last_.reference_error)
+                              : std::string("being taken"));
+    stat.add("references refused since the reset", last_.reference_refusals);
     stat.add("contact markers", last_.contact_markers);
     diagnoseInput(stat);
     stat.add("processing time (ms per frame)", ms_mean_);
