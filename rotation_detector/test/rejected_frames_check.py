@@ -154,9 +154,12 @@ class RejectedFramesTest(unittest.TestCase):
             lambda s, v: s.level == DiagnosticStatus.WARN and 'reference refused' in s.message, 'noise after a reset')
         rospy.loginfo('noise after a reset: "%s"', status.message)
         self.assertIn('refused: ', values['reference'])
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline and len(self.states) < 6:
+            time.sleep(0.05)
         with self.lock:
             states = list(self.states)
-        self.assertEqual(len(states), 6)
+        self.assertEqual(len(states), 6, 'one rotation_state per noise frame')
         self.assertTrue(all(m.state == RotationState.NO_CONTACT and m.markers_tracked == 0 for m in states))
         self.recover(640, 480)
         with self.lock:
