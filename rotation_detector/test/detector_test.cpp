@@ -2,106 +2,17 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <memory>
 #include <random>
 
 #include <opencv2/imgproc.hpp>
 
 #include "rotation_detector/detector.h"
+#include "synthetic_gel.h"
 
 using namespace rotation_detector;
-
-namespace
-{
-constexpr double kDeg = M_PI / 180.0;
-
-/// A lit gel with a 7x9 (or 10x14) dot grid; inside the contact rectangle the dots turn by @p angle about the
-/// contact centre, shift by @p shift and spread by @p spread (pressing), and the imprint is brighter. With
-/// `dot_share` < 1 the dots turn by only that share of the imprint's angle (rotational slip).
-class Gel
-{
-public:
-  Gel(int w = 320, int h = 240, int rows = 7, int cols = 9) : w_(w), h_(h)
-  {
-    const double s = std::min(w / (cols + 0.5), h / (rows + 0.5));
-    for (int r = 0; r < rows; ++r)
-      for (int c = 0; c < cols; ++c)
-        dots_.emplace_back(w / 2.0 + (c - (cols - 1) / 2.0) * s, h / 2.0 + (r - (rows - 1) / 2.0) * s);
-    radius_ = 0.17 * s;
-    contact_ = cv::Rect2d(w * 0.2, h * 0.3, w * 0.6, h * 0.4);
-  }
-
-  /// The contact as shares of the image (x, y, width, height).
-  void setContact(double x, double y, double w, double h) { contact_ = cv::Rect2d(w_ * x, h_ * y, w_ * w, h_ * h); }
-  double dot_share = 1.0;
-
-  cv::Mat frame(bool touching, double angle = 0.0, cv::Point2d shift = {}, double spread = 0.0, unsigned seed = 0)
-  {
-    std::mt19937 rng(seed);
-    std::normal_distribution<double> noise(0.0, 1.0);
-    cv::Mat img(h_, w_, CV_8UC3);
-    for (int y = 0; y < h_; ++y)
-      for (int x = 0; x < w_; ++x)
-        img.at<cv::Vec3b>(y, x) = cv::Vec3b(150 + 50 * x / w_, 130 + 40 * y / h_, 110);
-    const cv::Point2d c(contact_.x + contact_.width / 2, contact_.y + contact_.height / 2);
-    if (touching)
-    {
-      cv::RotatedRect imprint(cv::Point2f(c.x + shift.x, c.y + shift.y), cv::Size2f(contact_.width, contact_.height),
-                              static_cast<float>(angle / kDeg));
-      cv::Point2f p[4];
-      imprint.points(p);
-      std::vector<cv::Point> poly(p, p + 4);
-      cv::fillConvexPoly(img, poly, cv::Scalar(185, 170, 150), cv::LINE_AA);
-    }
-    for (const auto& d : dots_)
-    {
-      cv::Point2d q = d;
-      if (touching && contact_.contains(d))
-      {
-        const cv::Point2d v = d - c;
-        const double a = dot_share * angle;
-        q = c + cv::Point2d(std::cos(a) * v.x - std::sin(a) * v.y, std::sin(a) * v.x + std::cos(a) * v.y);
-        q += shift + spread * v;
-      }
-      cv::circle(img, cv::Point(cvRound(q.x * 16), cvRound(q.y * 16)), cvRound(radius_ * 16), cv::Scalar(40, 40, 40),
-                 cv::FILLED, cv::LINE_AA, 4);
-    }
-    cv::Mat n(img.size(), CV_16SC3);
-    cv::randn(n, 0, 1.5);
-    cv::Mat out;
-    img.convertTo(out, CV_16SC3);
-    out += n;
-    out.convertTo(img, CV_8UC3);
-    return img;
-  }
-
-private:
-  int w_, h_;
-  double radius_;
-  std::vector<cv::Point2d> dots_;
-  cv::Rect2d contact_;
-};
-
-/// Runs frames through the detector: idle, press, hold, then `motion(k)` for k = 1..n; returns every result.
-template <typename Motion>
-std::vector<Result> grasp(RotationDetector& d, Gel& gel, int n, Motion motion, double fps = 25.0)
-{
-  std::vector<Result> out;
-  int f = 0;
-  for (int i = 0; i < 5; ++i, ++f)
-    out.push_back(d.process(gel.frame(false, 0, {}, 0, f), f / fps));
-  for (int i = 0; i < 20; ++i, ++f)
-    out.push_back(d.process(gel.frame(true, 0, {}, 0, f), f / fps));
-  for (int k = 1; k <= n; ++k, ++f)
-  {
-    double angle;
-    cv::Point2d shift;
-    double spread;
-    motion(k, angle, shift, spread);
-    out.push_back(d.process(gel.frame(true, angle, shift, spread, f), f / fps));
-  }
-  return out;
-}
-}  // namespace
+using namespace rotation_detector::test;
 
 TEST(Detector, StatesThroughARotatingGrasp)
 {
@@ -343,6 +254,162 @@ TEST(Detector, ResetForgetsTheUnstableLatch)
   EXPECT_EQ(r.state, State::kNoContact);
 }
 
+// Issue 12: a mono8 frame was kept as a view (gray_ = image) of the caller's buffer, the ROS message borrowed by
+// toCvShare; the next bgr8 frame of the same size was converted into that memory (heap-use-after-free under
+// AddressSanitizer, a SIGSEGV in the nodelet). The detector must never write to, or keep, the caller's pixels.
+TEST(Detector, Mono8ThenBgr8DoesNotWriteIntoTheCallersBuffer)
+{
+  Gel gel;
+  RotationDetector d;
+  std::vector<cv::Mat> borrowed;
+  for (int i = 0; i < 6; ++i)
+  {
+    cv::Mat gray;
+    cv::cvtColor(gel.frame(false, 0, {}, 0, i), gray, cv::COLOR_BGR2GRAY);
+    ASSERT_EQ(d.process(gray, i * 0.04).error, InputError::kNone);
+    borrowed.push_back(gray);
+  }
+  const cv::Mat before = borrowed.back().clone();
+  ASSERT_EQ(d.process(gel.frame(false, 0, {}, 0, 99), 0.3).error, InputError::kNone);
+  EXPECT_EQ(cv::norm(borrowed.back(), before, cv::NORM_INF), 0.0) << "the detector wrote into the caller's image";
+}
+
+// The same sequence with the caller's buffers freed after every call, as a nodelet's message is: AddressSanitizer
+// reports any later access (make sanitize); without it, the results must equal those of a detector fed copies.
+TEST(Detector, ResultsDoNotDependOnTheCallersBufferAfterTheCall)
+{
+  Gel gel;
+  RotationDetector borrowed, owned;
+  auto same = [](const Result& a, const Result& b)
+  {
+    return a.error == b.error && a.state == b.state && a.markers_tracked == b.markers_tracked &&
+           a.contact_area == b.contact_area && a.angle == b.angle && a.referenced == b.referenced;
+  };
+  for (int i = 0; i < 40; ++i)
+  {
+    const bool touching = i >= 12;
+    const cv::Mat bgr = gel.frame(touching, touching ? 0.3 * kDeg * std::max(0, i - 30) : 0.0, {}, 0, i);
+    cv::Mat image = bgr;
+    if (i % 3 != 2)
+      cv::cvtColor(bgr, image, cv::COLOR_BGR2GRAY);
+    // A message-like buffer that the Mat only borrows; it is scribbled over and freed right after the call.
+    auto buffer = std::make_unique<std::vector<uint8_t>>(image.total() * image.elemSize());
+    std::memcpy(buffer->data(), image.data, buffer->size());
+    const cv::Mat view(image.rows, image.cols, image.type(), buffer->data());
+    const Result a = borrowed.process(view, i * 0.04);
+    std::fill(buffer->begin(), buffer->end(), 0);
+    buffer.reset();
+    const Result b = owned.process(image.clone(), i * 0.04);
+    EXPECT_TRUE(same(a, b)) << "frame " << i;
+  }
+}
+
+// Issue 12: random-pixel frames right after a reset made a reference of ~2400 "markers"; the real rotation that
+// followed was never seen. The reference is validated and retaken from the next clean frames.
+TEST(Detector, NoiseRightAfterAResetDoesNotBlindTheAttempt)
+{
+  Gel gel;
+  RotationDetector d;
+  grasp(d, gel, 4,
+        [](int, double& a, cv::Point2d& s, double& sp)
+        {
+          a = 0;
+          s = {};
+          sp = 0;
+        });
+  const int grid = static_cast<int>(d.tracks().size());
+  ASSERT_GE(grid, 40);
+  d.reset();
+  cv::Mat noise(240, 320, CV_8UC3);
+  for (int i = 0; i < 4; ++i)
+  {
+    cv::randu(noise, 0, 256);
+    const Result r = d.process(noise, 10.0 + i * 0.04);
+    EXPECT_EQ(r.error, InputError::kNone);
+    EXPECT_EQ(r.state, State::kNoContact) << "no contact, let alone a stable one, without a reference";
+    EXPECT_FALSE(r.referenced) << "frame " << i << ": a reference of " << d.tracks().size() << " markers";
+    EXPECT_EQ(r.markers_tracked, 0);
+  }
+  EXPECT_NE(d.last().reference_error, ReferenceError::kNone);
+  EXPECT_FALSE(d.last().reference_detail.empty());
+  const auto r = grasp(d, gel, 20,
+                       [](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         a = -0.5 * kDeg * k;
+                         s = {};
+                         sp = 0;
+                       });
+  EXPECT_EQ(static_cast<int>(d.tracks().size()), grid);
+  EXPECT_EQ(r.back().reference_error, ReferenceError::kNone);
+  EXPECT_EQ(r.back().state, State::kRotating);
+  EXPECT_NEAR(r.back().angle, -10.0 * kDeg, 0.3 * kDeg);
+  EXPECT_TRUE(r.back().unstable);
+}
+
+TEST(Detector, AFrozenNoiseFrameIsNotAGrid)
+{
+  // The same random frame three times: still, so only the grid check can refuse it.
+  Gel gel;
+  RotationDetector d;
+  cv::Mat noise(240, 320, CV_8UC3);
+  cv::randu(noise, 0, 256);
+  for (int i = 0; i < 3; ++i)
+    d.process(noise, i * 0.04);
+  EXPECT_FALSE(d.last().referenced);
+  EXPECT_EQ(d.last().reference_error, ReferenceError::kNotAGrid) << d.last().reference_detail;
+  EXPECT_EQ(d.last().reference_refusals, 1);
+  for (int i = 0; i < 3; ++i)
+    d.process(gel.frame(false, 0, {}, 0, i), 1.0 + i * 0.04);
+  EXPECT_TRUE(d.last().referenced);
+  EXPECT_EQ(d.last().reference_error, ReferenceError::kNone);
+  EXPECT_EQ(d.tracks().size(), 63u);
+}
+
+TEST(Detector, AnotherGridIsRefusedUntilItRepeats)
+{
+  Gel gel, denser(320, 240, 12, 16);
+  DetectorConfig c;
+  RotationDetector d(c);
+  for (int i = 0; i < 4; ++i)
+    d.process(gel.frame(false, 0, {}, 0, i), i * 0.04);
+  ASSERT_EQ(d.tracks().size(), 63u);
+  d.reset();
+  // Refused reference_retries - 1 times (3 frames each), then taken as the new grid.
+  for (int i = 0; i < 3 * (c.reference_retries - 1); ++i)
+  {
+    const Result r = d.process(denser.frame(false, 0, {}, 0, i), 1.0 + i * 0.04);
+    EXPECT_FALSE(r.referenced) << i;
+    if (i % 3 == 2)
+    {
+      EXPECT_EQ(r.reference_error, ReferenceError::kGridChanged) << r.reference_detail;
+      EXPECT_NE(r.reference_detail.find("the grid learnt before: 63"), std::string::npos) << r.reference_detail;
+    }
+  }
+  for (int i = 0; i < 3; ++i)
+    d.process(denser.frame(false, 0, {}, 0, 50 + i), 2.0 + i * 0.04);
+  EXPECT_TRUE(d.last().referenced);
+  EXPECT_EQ(d.tracks().size(), 192u);
+}
+
+TEST(Detector, TheConfiguredGridIsEnforced)
+{
+  Gel gel;
+  DetectorConfig c;
+  c.expected_markers = 140;
+  RotationDetector d(c);
+  for (int i = 0; i < 9; ++i)
+    d.process(gel.frame(false, 0, {}, 0, i), i * 0.04);
+  EXPECT_FALSE(d.last().referenced);
+  EXPECT_EQ(d.last().reference_error, ReferenceError::kGridMismatch);
+  EXPECT_EQ(d.last().reference_refusals, 3);
+  EXPECT_NE(d.last().reference_detail.find("63 dots"), std::string::npos) << d.last().reference_detail;
+  c.expected_markers = 63;
+  d.setConfig(c);
+  for (int i = 0; i < 3; ++i)
+    d.process(gel.frame(false, 0, {}, 0, 20 + i), 1.0 + i * 0.04);
+  EXPECT_TRUE(d.last().referenced);
+}
+
 TEST(Config, BadValuesAreNamed)
 {
   DetectorConfig c;
@@ -352,6 +419,12 @@ TEST(Config, BadValuesAreNamed)
   c = DetectorConfig();
   c.onset_angle = 10 * kDeg;
   EXPECT_NE(c.validate().find("onset_angle"), std::string::npos);
+  c = DetectorConfig();
+  c.reference_max_spread = -1;
+  EXPECT_NE(c.validate().find("reference_max_spread"), std::string::npos);
+  c = DetectorConfig();
+  c.expected_markers = -3;
+  EXPECT_NE(c.validate().find("expected_markers"), std::string::npos);
   EXPECT_EQ(DetectorConfig().validate(), "");
 }
 

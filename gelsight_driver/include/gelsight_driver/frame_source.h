@@ -78,7 +78,8 @@ public:
    * names the file. Only a frame that decoded whole is returned as kFrame: JPEG data (image files, MJPEG videos
    * and streams, MJPG cameras) is decoded strictly (decodeJpeg()); from a video of another codec, the frame a
    * truncated file ends in is held back and dropped. @p grabbed is when the frame was taken off the device,
-   * before decoding (for capture time stamps).
+   * before decoding (for capture time stamps). A frame is memory of its own (the decoders copy out of their
+   * buffers): it stays valid after the next read(), and the source keeps no view of it.
    */
   virtual ReadStatus read(cv::Mat& frame, std::string& error, std::chrono::steady_clock::time_point& grabbed) = 0;
 
