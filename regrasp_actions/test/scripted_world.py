@@ -146,6 +146,7 @@ class ScriptedWorld(object):
                         if abs(msg.angle) >= self.threshold:
                             self.unstable = True
             msg.unstable = self.unstable
+            msg.markers_tracked = 63   # a valid reference (the server waits for one after a reset)
             msg.direction_confidence = 1.0
             msg.method = RotationState.METHOD_MARKERS
             msg.contact_stamp, msg.stable_stamp, msg.onset_stamp = (self.contact_stamp, self.stable_stamp,

@@ -36,7 +36,8 @@ class RotationMonitor(object):
     def _on_state(self, msg):
         with self._cond:
             self._seq += 1
-            self._latest = Frame(self._seq, rospy.get_time(), int(msg.state), bool(msg.unstable), float(msg.angle))
+            self._latest = Frame(self._seq, rospy.get_time(), int(msg.state), bool(msg.unstable), float(msg.angle),
+                                 msg.markers_tracked > 0)
             self._recent.append(self._latest)
             self._cond.notify_all()
 

@@ -99,6 +99,7 @@ class Frame:
     state: int
     unstable: bool
     angle: float
+    referenced: bool = True   # the detector holds a valid reference (RotationState.markers_tracked > 0)
 
 
 @dataclass
@@ -439,7 +440,9 @@ class RegraspEpisode(object):
         return out
 
     def _reset_detector(self, target):
-        """Reset while the gel is still free, then let the detector take its new reference from a few frames."""
+        """Reset while the gel is still free, then wait for ``reset_frames`` frames and a valid reference: the
+        detector refuses a reference taken from implausible frames (noise, a moving gel) and retakes it, reporting
+        0 markers meanwhile; closing on the object without one would make the contact part of the reference."""
         self._watched(self.detector.reset, (), {})
         self.last = None
         seq = -1
@@ -448,13 +451,17 @@ class RegraspEpisode(object):
             seq = latest.seq
         deadline = self.clock.now() + self.s.reset_timeout
         seen = 0
-        while seen < self.s.reset_frames:
+        while seen < self.s.reset_frames or self.last is None or not self.last.referenced:
             self._check()
             now = self.clock.now()
             if now >= deadline:
-                raise DetectorError('only %d of %d rotation_state frames within %.1f s after the detector reset; is '
-                                    'the rotation detector running and the GelSight publishing?'
-                                    % (seen, self.s.reset_frames, self.s.reset_timeout))
+                if seen < self.s.reset_frames:
+                    raise DetectorError('only %d of %d rotation_state frames within %.1f s after the detector reset; '
+                                        'is the rotation detector running and the GelSight publishing?'
+                                        % (seen, self.s.reset_frames, self.s.reset_timeout))
+                raise DetectorError('the rotation detector took no valid reference within %.1f s of its reset (%d '
+                                    'frames, all with 0 markers): its /diagnostics name the cause; keep the gel free '
+                                    'and still, check the GelSight image' % (self.s.reset_timeout, seen))
             frame = self.detector.wait_frame(seq, min(POLL_PERIOD * 5, deadline - now))
             if frame is not None:
                 seq = frame.seq

@@ -367,6 +367,31 @@ class EpisodeTest(unittest.TestCase):
         self.assertEqual(out.attempts, 1, out.message)
         self.assertFalse(any('unstable' in text for _, text, _ in rig.logs), rig.logs)
 
+    def test_closing_waits_for_a_valid_reference_after_the_reset(self):
+        # The detector refuses a reference from noisy frames and retakes it (0 markers meanwhile): the gripper must
+        # not close before it has one, and the goal aborts, before closing, when none comes.
+        for refused, ok in ((20, True), (10 ** 6, False)):
+            with self.subTest(refused=refused):
+                rig = Rig(cog=0.0)
+                made = rig.detector._make
+
+                def make(t, made=made, state={'after_reset': 0}):
+                    frame = made(t)
+                    if rig.detector.resets and not rig.gripper.holding:
+                        state['after_reset'] += 1
+                        frame.referenced = state['after_reset'] > refused
+                    return frame
+                rig.detector._make = make
+                out = rig.run(settings(first_hold=1.0, final_hold=1.0))
+                if ok:
+                    self.assertEqual(out.status, ep.SUCCEEDED, out.message)
+                    grasp_frame = next(f for f in rig.detector.frames if f.time >= rig.gripper.holding_since)
+                    self.assertGreater(grasp_frame.seq, 20)
+                else:
+                    self.assertEqual(out.status, ep.ABORTED)
+                    self.assertIn('no valid reference', out.message)
+                    self.assertNotIn('grasp', rig.gripper.calls)
+
     def test_unstable_grasp_stops_within_a_frame_places_back_and_regrasps_towards_the_cog(self):
         rig = Rig(cog=0.04)
         out = rig.run()
