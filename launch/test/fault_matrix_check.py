@@ -9,7 +9,8 @@ The fault (private parameter `fault`):
 It is injected when the goal first enters each of the nine phases (the object is unbalanced, so the first attempt
 turns and PLACE, RELEASE and RETREAT happen; HOLD comes in the second attempt). For each goal it asserts:
 - the terminal state (PREEMPTED for a cancel, else ABORTED) and a message naming the cause;
-- the time from the fault to the server's "making the robot safe" log on /rosout: at most `notice_limit` (1 s);
+- the time from the fault to the server's "making the robot safe" log on /rosout: at most `notice_limit` (the
+  target is 1 s; the .test allows 1.5 s for a loaded machine);
 - the world's truth (/tactile_sim/truth/object_pose and the gripper's status): the object is never let go with its
   lowest point more than 5 mm above the table (a bar turned in the fingers rests on its low end while its centre
   is still up); it stays up only when the arm was lost while it was up, and then the gripper still holds it; the gripper
@@ -53,6 +54,7 @@ from regrasp_actions.ur5e_kinematics import JOINT_NAMES, Ur5eKinematics
 PHASES = ('APPROACH', 'DESCEND', 'CLOSE', 'SETTLE', 'LIFT', 'HOLD', 'PLACE', 'RELEASE', 'RETREAT')
 CAUSE = {'cancel': 'preempted', 'gripper': 'gripper driver lost', 'arm': 'arm driver lost',
          'tactile': 'tactile stream lost'}
+TCP = 0.15         # m, tool0 to the point between the fingertips (sim.launch)
 ON_TABLE = 0.005   # m between the object's lowest point and the table that still counts as on the table
 KIN = Ur5eKinematics()
 
@@ -155,7 +157,7 @@ class FaultMatrix(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node('fault_matrix_check')
         cls.fault = rospy.get_param('~fault')
-        cls.notice_limit = rospy.get_param('~notice_limit', 1.0)
+        cls.notice_limit = rospy.get_param('~notice_limit', 1.5)
         cls.world = World()
         cls.client = actionlib.SimpleActionClient('/regrasp', RegraspAction)
         if not cls.client.wait_for_server(rospy.Duration(90.0)):
@@ -207,17 +209,20 @@ class FaultMatrix(unittest.TestCase):
             arm = actionlib.SimpleActionClient('/scaled_pos_joint_traj_controller/follow_joint_trajectory',
                                                FollowJointTrajectoryAction)
             self.assertTrue(arm.wait_for_server(rospy.Duration(30.0)), 'the restarted UR driver did not come up')
-            if w.height() > ON_TABLE:
-                self.lower_by_hand(arm, w.q(), w.height())
+            if w.holding:
+                self.lower_by_hand(arm, w.q())
         if self.fault in ('gripper', 'arm'):
             # The server's own connections to a restarted driver come up a moment after the test's. (After a
             # cancel or a blackout the next goal starts at once: frames of the last contact are still in the
             # server's history then, which once made SETTLE end on a stale STABLE frame.)
             time.sleep(1.0)
 
-    def lower_by_hand(self, arm, q, height):
-        """What an operator does after an arm fault with the object up: lower it to the table and open."""
+    def lower_by_hand(self, arm, q):
+        """What an operator does after an arm fault with the object up: lower the tool to the grasp height (the
+        TCP at the bar's half height, as the server grasps) and open."""
         tool = KIN.forward(q)
+        height = float(geometry.tcp_position(tool, TCP)[2]) - (self.world.table_z + self.world.half[2])
+        self.assertGreater(height, 0.0, 'the tool is below the grasp height')
         goal_pose = tool.copy()
         goal_pose[2, 3] -= height
         path = KIN.cartesian_line(q, goal_pose, step=0.002)
@@ -278,7 +283,8 @@ class FaultMatrix(unittest.TestCase):
             self.assertLessEqual(up, ON_TABLE, 'the gripper let go of the object %.1f mm above the table' % (1e3 * up))
         kept_up = self.fault == 'arm' and 'keeps holding' in result.message
         if kept_up:
-            self.assertGreater(height, ON_TABLE, result.message)
+            # The tool stopped above the grasp height; a bar turned in the fingers may touch the table with its
+            # low end meanwhile. Either way it must still be held.
             self.assertGreater(status.force, 0, 'the arm was lost with the object up: the gripper must hold it')
         else:
             self.assertLessEqual(height, ON_TABLE, 'the object was left %.1f mm up: %s'
