@@ -152,6 +152,7 @@ class Settings:
     blackout_timeout: float = 0.5
     censored_ratio: float = 1.5   # a peak under this x the threshold was stopped at it: only its sign is used
     placed_tolerance: float = 0.003  # m above the grasp pose at which a held object still counts as on the table
+    driver_start_timeout: float = 2.0  # s a goal waits at its start for the drivers to be alive before refusing
     min_object_length: float = 0.02  # m, goals (or measurements) outside [min, max] are refused
     max_object_length: float = 1.0
 
@@ -161,7 +162,7 @@ class Settings:
                     'force', 'rotation_threshold', 'settle_timeout', 'reset_timeout', 'blackout_timeout',
                     'min_object_length', 'max_object_length')
         non_negative = ('approach_height', 'extra_lift', 'first_hold', 'final_hold', 'finger_margin', 'censored_ratio',
-                        'placed_tolerance')
+                        'placed_tolerance', 'driver_start_timeout')
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -239,7 +240,7 @@ class RegraspEpisode(object):
         offsets, angles = [], []
         try:
             self._check_target(target)
-            self._check_drivers()
+            self._await_drivers()
             if self.gripper.is_holding():
                 raise GripperError('the gripper is holding something already (a previous goal keeps the object up '
                                    'when it succeeds): put it down first; not opening it in the air')
@@ -397,6 +398,20 @@ class RegraspEpisode(object):
         if preempt:
             self._check_preempt()
         self._check_drivers(arm, gripper, tactile)
+
+    def _await_drivers(self):
+        """At the start of a goal: a driver that was just (re)started may still be connecting; wait up to
+        ``driver_start_timeout`` s for all three, then refuse the goal naming the one that is not alive."""
+        deadline = self.clock.now() + self.s.driver_start_timeout
+        while True:
+            try:
+                self._check_drivers()
+                return
+            except DriverLost:
+                if self.clock.now() >= deadline:
+                    raise
+            self._check_preempt()
+            self.clock.sleep(5 * POLL_PERIOD)
 
     def _check_drivers(self, arm=True, gripper=True, tactile=True):
         for name, device, wanted in (('arm', self.arm, arm), ('gripper', self.gripper, gripper),

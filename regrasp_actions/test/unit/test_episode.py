@@ -667,6 +667,20 @@ class DriverLossTest(unittest.TestCase):
                 self.assertEqual(rig.arm.motions, 0)
                 self.assertEqual(rig.gripper.calls, [])
 
+    def test_a_driver_still_connecting_at_the_start_is_waited_for(self):
+        rig = Rig(cog=0.0)
+        rig.arm.live.lose()
+        rig.clock.t += LOSS_TIMEOUT
+        original = rig.clock.sleep
+
+        def sleep(dt):   # the restarted driver connects 1 s into the goal
+            original(dt)
+            if rig.clock.t >= rig.start + 1.0:
+                rig.arm.live.lost_at = None
+        rig.clock.sleep = sleep
+        out = rig.run(settings(first_hold=1.0, final_hold=1.0))
+        self.assertEqual(out.status, ep.SUCCEEDED, out.message)
+
     def test_a_hung_gripper_call_is_noticed_and_the_gripper_left_alone(self):
         rig = Rig(cog=0.0)
         release = threading.Event()
