@@ -156,6 +156,10 @@ class Settings:
     min_object_length: float = 0.02  # m, goals (or measurements) outside [min, max] are refused
     max_object_length: float = 1.0
 
+    def length_ok(self, length):
+        """An object length (m) a goal may use: finite, in [min_object_length, max_object_length]."""
+        return math.isfinite(length) and self.min_object_length <= length <= self.max_object_length
+
     def validate(self):
         """Raises ValueError naming the first bad setting."""
         positive = ('approach_speed', 'descend_speed', 'lift_speed', 'place_speed', 'lift_height', 'tcp_offset',
@@ -291,10 +295,10 @@ class RegraspEpisode(object):
         return Outcome(status, reason, offsets, angles, self.grasp)
 
     def _check_target(self, target):
-        low, high = self.s.min_object_length, self.s.max_object_length
-        if not (math.isfinite(target.length) and low <= target.length <= high):
+        if not self.s.length_ok(target.length):
             raise RegraspError('object length %r m is outside [%g, %g] m (parameters min_object_length, '
-                               'max_object_length): refusing the goal' % (target.length, low, high))
+                               'max_object_length): refusing the goal'
+                               % (target.length, self.s.min_object_length, self.s.max_object_length))
         if not all(math.isfinite(v) for v in target.position):
             raise RegraspError('object position %r is not finite' % (tuple(target.position),))
         if not (math.isfinite(target.rotation_threshold) and target.rotation_threshold > 0):

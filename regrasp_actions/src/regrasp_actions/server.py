@@ -290,10 +290,10 @@ class RegraspServer(object):
     def _check_goal(self, goal):
         """Refuses goal fields that no planner means (a planner bug): 0 means "the default", nothing else does."""
         length, threshold = goal.object_length, goal.rotation_threshold
-        low, high = self.settings.min_object_length, self.settings.max_object_length
-        if not (length == 0 or (math.isfinite(length) and low <= length <= high)):
+        if not (length == 0 or self.settings.length_ok(length)):
             raise GoalError('goal object_length is %r m; it must be 0 (take the measured length) or in [%g, %g] m '
-                            '(parameters min_object_length, max_object_length)' % (length, low, high))
+                            '(parameters min_object_length, max_object_length)'
+                            % (length, self.settings.min_object_length, self.settings.max_object_length))
         if not (threshold == 0 or (math.isfinite(threshold) and 0 < threshold <= math.pi / 2)):
             raise GoalError('goal rotation_threshold is %r rad; it must be 0 (the server\'s %.4f) or in (0, pi/2]'
                             % (threshold, self.settings.rotation_threshold))

@@ -11,6 +11,7 @@
 #include <deque>
 #include <memory>
 #include <mutex>
+#include <numeric>
 #include <sstream>
 #include <string>
 
@@ -320,7 +321,6 @@ private:
   /// Counts a dropped frame under its cause (mutex_ held).
   void reject(InputError cause, const std::string& detail)
   {
-    ++dropped_;
     ++rejected_[static_cast<size_t>(cause)];
     last_rejection_ = detail;
     recent_rejections_.emplace_back(std::chrono::steady_clock::now(), cause);
@@ -401,7 +401,7 @@ private:
     diagnoseInput(stat);
     stat.add("processing time (ms per frame)", ms_mean_);
     stat.add("frames processed", processed_);
-    stat.add("frames dropped", dropped_);
+    stat.add("frames dropped", std::accumulate(rejected_.begin(), rejected_.end(), uint64_t{ 0 }));
     for (size_t i = 1; i < rejected_.size(); ++i)
     {
       stat.add(std::string("rejected: ") + toString(static_cast<InputError>(i)), rejected_[i]);
@@ -414,7 +414,6 @@ private:
   std::mutex mutex_;
   Result last_;
   double ms_mean_ = 0.0;
-  uint64_t dropped_ = 0;
   uint64_t processed_ = 0;
   std::chrono::steady_clock::time_point last_processed_, last_size_change_time_;
   static constexpr size_t kCauses = static_cast<size_t>(InputError::kTruncated) + 1;
