@@ -235,7 +235,6 @@ class RegraspEpisode(object):
         self.grasp = None        # tool0 pose of the current attempt
         self.peak = 0.0          # detector angle of largest magnitude in this attempt
         self.last = None         # latest frame seen
-        self.last_frame_time = None
         self.started = False     # the robot was commanded in this goal
 
     # ---- top level ------------------------------------------------------------------------------------------
@@ -359,7 +358,6 @@ class RegraspEpisode(object):
             self._settle(target)
             self._enter('LIFT')
             self.lift_started = True
-            self.last_frame_time = self.clock.now() if self.last is None else self.last.time
             self._move(geometry.approach_pose(grasp, s.lift_height), s.lift_speed, watch=target)
             self._enter('HOLD')
             self._hold(s.first_hold, target)
@@ -495,7 +493,6 @@ class RegraspEpisode(object):
     def _observe(self, frame, target, publish=True):
         """Record a frame; raise _Unstable when it says so."""
         self.last = frame
-        self.last_frame_time = frame.time
         if frame.state != NO_CONTACT and abs(frame.angle) > abs(self.peak):
             self.peak = frame.angle
         if publish:
@@ -526,16 +523,12 @@ class RegraspEpisode(object):
                 return
 
     def _watch_once(self, target, timeout):
-        """Wait up to ``timeout`` for a frame while the object is up; handles blackout and instability."""
+        """Wait up to ``timeout`` for a frame while the object is up and act on it (instability). A blackout is the
+        detector's health (``blackout_timeout``), looked at by every wait's `_check`."""
         seq = self.last.seq if self.last is not None else -1
         frame = self.detector.wait_frame(seq, timeout)
         if frame is not None:
             self._observe(frame, target)
-        elif self.clock.now() - self.last_frame_time > self.s.blackout_timeout:
-            self.arm.stop()
-            raise DriverLost('tactile', '%s lost in %s of attempt %d: tactile blackout: no rotation_state for %.2f s '
-                             '(limit %.2f s)' % (DRIVER_LABELS['tactile'], self.phase, self.attempt,
-                                                 self.clock.now() - self.last_frame_time, self.s.blackout_timeout))
 
     def _hold(self, duration, target):
         end = self.clock.now() + duration

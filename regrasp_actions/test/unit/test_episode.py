@@ -206,8 +206,12 @@ class FakeDetector(object):
         self.contact_z = None
         self.lift_frames = 0
         self.live = Liveness(clock, 'rotation_state')
+        self.blackout_timeout = 0.5
 
     def health(self):
+        # As RotationMonitor: frames that stop coming (a blackout) for blackout_timeout are a lost stream.
+        if self._blacked_out() and self.frames and self.clock.t - self.frames[-1].time > self.blackout_timeout:
+            return 'tactile blackout: no rotation_state for %.2f s (fake)' % (self.clock.t - self.frames[-1].time)
         return self.live.health()
 
     def reset(self):
