@@ -33,26 +33,46 @@ if(NOT _catkin_toplevel)
 endif()
 
 # compat/ carries definitions of external driver interfaces (control_msgs, wsg_50_common) whose names and
-# md5sums match the real packages. Build one only where the real package is not installed, so that it
-# never shadows it. Our own devel space is skipped: it holds the compat package from an earlier build.
-set(_compat_skip "")
+# md5sums match the real packages. Each compat package holds a CATKIN_IGNORE file, so catkin never finds it
+# by itself: cloned into src/ of another workspace, next to the real packages, nothing is duplicated or
+# shadowed. This top-level file (used only when this repository is its own source space) enables a compat
+# package, by add_subdirectory() ahead of the workspace's packages, only when the real one exists nowhere:
+# neither as a package of this source space nor installed in a ROS prefix of the environment.
+find_program(_catkin_find_pkg catkin_find_pkg PATHS /usr/bin /opt/ros/noetic/bin)
+set(_compat_enabled "")
 foreach(_pkg control_msgs wsg_50_common)
   set(_found "")
+  if(_catkin_find_pkg)
+    execute_process(COMMAND ${_catkin_find_pkg} ${_pkg} "${CMAKE_SOURCE_DIR}"
+                    RESULT_VARIABLE _res OUTPUT_VARIABLE _out ERROR_QUIET OUTPUT_STRIP_TRAILING_WHITESPACE)
+    if(_res EQUAL 0)
+      set(_found "this source space (${_out})")
+    endif()
+  endif()
   foreach(_prefix ${_prefixes} /opt/ros/$ENV{ROS_DISTRO} /usr)
+    # Our own devel and install spaces hold the compat copy of an earlier build: they do not count.
     string(FIND "${_prefix}" "${CMAKE_BINARY_DIR}" _inside_build)
     if(NOT _found AND NOT _inside_build EQUAL 0 AND EXISTS "${_prefix}/share/${_pkg}/package.xml")
       set(_found "${_prefix}")
     endif()
   endforeach()
   if(_found)
-    message(STATUS "compat/${_pkg} skipped: the real ${_pkg} is installed in ${_found}")
-    list(APPEND _compat_skip ${_pkg})
+    message(STATUS "compat/${_pkg} not built: the real ${_pkg} is in ${_found}")
   else()
-    message(STATUS "compat/${_pkg} built: no installed ${_pkg} found")
+    message(STATUS "compat/${_pkg} built: no ${_pkg} found in this source space or an installed prefix")
+    list(APPEND _compat_enabled ${_pkg})
   endif()
 endforeach()
-# catkin 0.8 reads CATKIN_BLACKLIST_PACKAGES; newer releases call it CATKIN_DENYLIST_PACKAGES.
-set(CATKIN_BLACKLIST_PACKAGES "${_compat_skip}" CACHE STRING "Packages to exclude (set by CMakeLists.txt)" FORCE)
-set(CATKIN_DENYLIST_PACKAGES "${_compat_skip}" CACHE STRING "Packages to exclude (set by CMakeLists.txt)" FORCE)
 
-include("${_catkin_toplevel}")
+# What catkin's toplevel.cmake does (project(), find catkin, catkin_workspace()), with the enabled compat packages
+# added first so that the workspace's packages find them with find_package(catkin COMPONENTS ...).
+project(Project)
+set(CATKIN_TOPLEVEL TRUE)
+get_filename_component(_catkin_config_dir "${_catkin_toplevel}" DIRECTORY)
+set(CATKIN_TOPLEVEL_FIND_PACKAGE TRUE)
+find_package(catkin REQUIRED NO_POLICY_SCOPE PATHS "${_catkin_config_dir}" NO_DEFAULT_PATH)
+unset(CATKIN_TOPLEVEL_FIND_PACKAGE)
+foreach(_pkg ${_compat_enabled})
+  add_subdirectory(compat/${_pkg} "${CMAKE_BINARY_DIR}/compat/${_pkg}")
+endforeach()
+catkin_workspace()

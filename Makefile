@@ -18,7 +18,7 @@ CATKIN_MAKE := catkin_make --source $(ROOT) --build $(BUILD) -DCMAKE_BUILD_TYPE=
 	-DCATKIN_DEVEL_PREFIX=$(DEVEL) -DPYTHON_EXECUTABLE=/usr/bin/python3 -DTACTILE_SHARED_DATA=$(SHARED_DATA)
 SOURCE_DEVEL := $(SOURCE_ROS) source $(DEVEL)/setup.bash;
 
-.PHONY: setup build test sanitize lint format demo demo-video clean
+.PHONY: setup build test sanitize lint format demo demo-video vendor-test install-demo clean
 
 setup:
 	@$(ROOT)/scripts/setup
@@ -37,6 +37,17 @@ test: build lint sanitize
 	@$(SOURCE_DEVEL) $(CATKIN_MAKE) -j$(JOBS) tests
 	@$(SOURCE_DEVEL) $(CATKIN_MAKE) -j1 run_tests
 	@$(SOURCE_DEVEL) catkin_test_results --verbose $(BUILD)/test_results
+	@$(MAKE) --no-print-directory vendor-test install-demo
+
+# The project cloned into src/ of a workspace beside the real control_msgs and wsg50-ros-pkg (../shared/vendor):
+# built by catkin's own toplevel.cmake, the drivers' tests run there (scripts/vendor_workspace; skipped with a
+# message where ../shared/vendor is absent).
+vendor-test: setup
+	@JOBS=$(JOBS) $(ROOT)/scripts/vendor_workspace test
+
+# `catkin_make install` from a clean environment into build/install, and the demo run from it alone.
+install-demo: setup
+	@JOBS=$(JOBS) SEED=$(SEED) $(ROOT)/scripts/install_demo
 
 # The ROS-free cores and their gtests under AddressSanitizer + UBSan (sanitize/CMakeLists.txt, its own build
 # directory); any report or failing test fails the target.

@@ -26,6 +26,8 @@
   <test_depend>rosunit</test_depend>
   <test_depend>gtest</test_depend>
 
+  <test_depend>roslib</test_depend>
+  <test_depend>python3-rospkg</test_depend>
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
   </export>

@@ -13,6 +13,8 @@ install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 if(CATKIN_ENABLE_TESTING)
   find_package(roslaunch REQUIRED)
   find_package(rostest REQUIRED)
+  # Every Python import of every package of this repository is declared in its package.xml (rosdep keys).
+  catkin_add_nosetests(test/test_dependencies.py)
   # Every launch file of this folder: the demo needs a video and replay a bag to resolve; robot.launch is checked
   # without the hardware drivers, which are not installed here (it names them when they are asked for).
   roslaunch_add_file_check(. video:=demo.avi bag:=check.bag ur:=false wsg:=false kinect:=false)

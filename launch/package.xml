@@ -22,4 +22,15 @@
   <exec_depend>tf2_ros</exec_depend>
   <test_depend>roslaunch</test_depend>
   <test_depend>rostest</test_depend>
+  <test_depend>python3-catkin-pkg</test_depend>
+  <test_depend>python3-rospkg</test_depend>
+  <test_depend>rosgraph</test_depend>
+  <test_depend>rosnode</test_depend>
+  <test_depend>control_msgs</test_depend>
+  <test_depend>rosgraph_msgs</test_depend>
+  <test_depend>sensor_msgs</test_depend>
+  <test_depend>std_msgs</test_depend>
+  <test_depend>std_srvs</test_depend>
+  <test_depend>trajectory_msgs</test_depend>
+  <test_depend>wsg_50_common</test_depend>
 </package>

@@ -45,6 +45,7 @@
   <test_depend>tactile_sim</test_depend>
   <test_depend>pcl_ros</test_depend>
 
+  <test_depend>python3-numpy</test_depend>
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
   </export>

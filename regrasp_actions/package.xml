@@ -29,4 +29,6 @@
   <test_depend>python3-nose</test_depend>
   <test_depend>rostest</test_depend>
   <test_depend>tactile_sim</test_depend>
+  <exec_depend>tactile_sim</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
 </package>

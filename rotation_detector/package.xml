@@ -41,6 +41,10 @@
   <test_depend>rostest</test_depend>
   <test_depend>tactile_sim</test_depend>
   <exec_depend>gelsight_driver</exec_depend>
+  <test_depend>rosgraph</test_depend>
+  <test_depend>python3-opencv</test_depend>
+  <exec_depend>roslib</exec_depend>
+  <exec_depend>tactile_sim</exec_depend>
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
   </export>

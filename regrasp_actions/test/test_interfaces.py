@@ -3,11 +3,13 @@
 ROS 1 connects two nodes only when type name and md5sum agree, so the external driver types are pinned to
 the md5sums of the real packages; our own interfaces are pinned field by field (name, type, order, constants).
 """
+import os
 import unittest
 
 import control_msgs.msg
 import object_size.msg
 import regrasp_actions.msg
+import rospkg
 import rotation_detector.msg
 import trajectory_msgs.msg
 import wsg_50_common.msg
@@ -51,6 +53,45 @@ class ExternalTypesTest(unittest.TestCase):
     def test_type_names(self):
         self.assertEqual(wsg_50_common.srv.Move._type, 'wsg_50_common/Move')
         self.assertEqual(control_msgs.msg.FollowJointTrajectoryAction._type, 'control_msgs/FollowJointTrajectoryAction')
+
+
+class NoShadowingTest(unittest.TestCase):
+    """The compat copies (../../compat, CATKIN_IGNORE) are used only where the real package exists nowhere."""
+
+    def _resolved(self, name):
+        path = os.path.realpath(rospkg.RosPack().get_path(name))
+        with open(os.path.join(path, 'package.xml')) as f:
+            compat = 'Compatible definitions' in f.read()
+        return path, compat
+
+    def test_python_imports_the_package_rospack_resolves(self):
+        # compat/control_msgs has 2 of control_msgs' types; compat/wsg_50_common has all of wsg_50_common's.
+        path, compat = self._resolved('control_msgs')
+        full = hasattr(control_msgs.msg, 'GripperCommandAction')
+        if compat:
+            self.assertFalse(full, 'rospack resolves the compat control_msgs (%s), Python a full one' % path)
+        else:
+            self.assertTrue(full, 'the real control_msgs is %s, but Python imports a partial copy from %s' % (
+                path, control_msgs.msg.__file__))
+
+    def test_a_compat_copy_only_where_no_real_package_is_installed(self):
+        prefixes = [p for p in os.environ.get('CMAKE_PREFIX_PATH', '').split(os.pathsep) if p] + ['/usr']
+        for name in ('control_msgs', 'wsg_50_common'):
+            path, compat = self._resolved(name)
+            if not compat:
+                continue
+            for prefix in prefixes:
+                xml = os.path.join(prefix, 'share', name, 'package.xml')
+                if os.path.exists(xml):
+                    with open(xml) as f:
+                        self.assertIn('Compatible definitions', f.read(), 'the real %s is installed in %s, but the '
+                                      'compat copy %s shadows it' % (name, prefix, path))
+
+    def test_compat_folders_are_ignored_by_catkin(self):
+        # Cloned into src/ of another workspace, catkin must not find them next to the real packages.
+        compat = os.path.join(os.path.dirname(__file__), '..', '..', 'compat')
+        for name in ('control_msgs', 'wsg_50_common'):
+            self.assertTrue(os.path.exists(os.path.join(compat, name, 'CATKIN_IGNORE')), name)
 
 
 class OwnInterfacesTest(unittest.TestCase):
