@@ -11,7 +11,10 @@ Interface (what `regrasp_actions.episode` calls):
 - ``missing()`` -> list of what is not ready yet (empty: ready), for the server's start-up check.
 
 `UR5eArm` drives Universal_Robots_ROS_Driver's `scaled_pos_joint_traj_controller` (control_msgs/
-FollowJointTrajectory) with the analytic UR5e IK of `regrasp_actions.ur5e_kinematics`. Threading: the
+FollowJointTrajectory) with the analytic UR5e IK of `regrasp_actions.ur5e_kinematics`. Every trajectory is
+brought within the arm's limits (`trajectory.limit_timing`: joint speeds and accelerations, the flange's and
+the TCP's speed, joint positions) before it is sent; one that cannot be is refused (ArmError naming the joint
+and the limit) and nothing moves. Threading: the
 joint-state and program-state callbacks run in rospy's threads and only replace whole values; the action
 client is used from the goal thread only (``stop`` included).
 """
@@ -106,7 +109,7 @@ class UR5eArm(object):
     def __init__(self, action='/scaled_pos_joint_traj_controller/follow_joint_trajectory',
                  joint_states='/joint_states', program_running='/ur_hardware_interface/robot_program_running',
                  kinematics=None, acceleration=0.25, line_step=0.002, max_joint_step=0.1, joint_speed=0.5,
-                 joint_states_timeout=0.5, max_samples=2000):
+                 joint_states_timeout=0.5, max_samples=2000, limits=None, tcp_offset=0.15):
         self.action = rospy.resolve_name(action)
         self.kin = kinematics or Ur5eKinematics()
         self.acceleration = acceleration
@@ -115,6 +118,9 @@ class UR5eArm(object):
         self.joint_speed = joint_speed
         self.joint_states_timeout = joint_states_timeout
         self.max_samples = max_samples
+        self.limits = limits or trajectory.JointLimits()
+        self.tcp_offset = tcp_offset
+        self.last_timing = None
         self._lock = threading.Lock()
         self._positions = {}
         self._stamp = None
@@ -207,7 +213,7 @@ class UR5eArm(object):
             angle = math.acos(max(-1.0, min(1.0, (np.trace(r) - 1.0) / 2.0)))
             # A turn counts as the distance the fingertips sweep (0.15 m from the flange).
             length = max(distance, 0.15 * angle)
-            times, velocities = trajectory.line_timing(path, length, speed, self.acceleration)
+            times, _ = trajectory.line_timing(path, length, speed, self.acceleration)
         except LineTooLong as error:
             raise ArmError('no motion to tool0 at (%.3f, %.3f, %.3f): %s' % (goal[0, 3], goal[1, 3], goal[2, 3], error))
         except KinematicsError as error:
@@ -217,8 +223,32 @@ class UR5eArm(object):
                 raise ArmError('no IK solution for tool0 at (%.3f, %.3f, %.3f): %s'
                                % (goal[0, 3], goal[1, 3], goal[2, 3], error))
             rospy.logwarn('regrasp: no straight line (%s); moving in joint space instead', error)
-            path, times, velocities = trajectory.joint_timing(q0, q_goal, self.joint_speed, self.acceleration * 4)
+            path, times, _ = trajectory.joint_timing(q0, q_goal, self.joint_speed, self.acceleration * 4)
+        times, velocities = self._within_limits(path, times, goal)
         return self._send(path, times, velocities)
+
+    def _within_limits(self, path, times, goal):
+        """(times, velocities) of ``path`` within the arm's limits; ArmError (nothing sent) when impossible."""
+        tcp = np.array([self.tcp_points(q) for q in path])
+        try:
+            timing = trajectory.limit_timing(path, times, self.limits, tcp)
+        except trajectory.LimitError as error:
+            raise ArmError('refused the motion to tool0 at (%.3f, %.3f, %.3f) before sending it: %s (limits: '
+                           'parameters joint_velocity_limits, joint_acceleration_limits, tcp_speed_limit, '
+                           'max_motion_duration)' % (goal[0, 3], goal[1, 3], goal[2, 3], error))
+        self.last_timing = timing
+        if timing.scaled:
+            rospy.loginfo_throttle(
+                5.0, 'regrasp: motion slowed to the arm\'s limits, %.2f s -> %.2f s (%s; peak %s %.2f -> %.2f rad/s); '
+                'a slower speed parameter or a path further from singularities avoids it'
+                % (timing.nominal_duration, timing.duration, timing.reason, timing.peak_before[0],
+                   timing.peak_before[1], timing.peak_after[1]))
+        return timing.times, timing.velocities
+
+    def tcp_points(self, q):
+        """Positions (2 x 3) of the flange and of the TCP (``tcp_offset`` along tool0 z) at joints ``q``."""
+        t = self.kin.forward(q)
+        return np.array([t[:3, 3], t[:3, 3] + self.tcp_offset * t[:3, 2]])
 
     def _send(self, path, times, velocities):
         # A goal sent before the connections to a (re)started controller are up would be lost without a word.

@@ -20,12 +20,13 @@ import tf2_ros
 from geometry_msgs.msg import PoseStamped
 from object_size.msg import ObjectDimensions
 
-from regrasp_actions import geometry
+from regrasp_actions import geometry, trajectory
 from regrasp_actions.arm import UR5eArm, load_kinematics
 from regrasp_actions.detector import RotationMonitor
 from regrasp_actions.episode import PREEMPTED, SUCCEEDED, RegraspEpisode, Settings, Target
 from regrasp_actions.gripper import Wsg50Gripper
 from regrasp_actions.msg import RegraspAction, RegraspFeedback, RegraspResult
+from regrasp_actions.ur5e_kinematics import JOINT_NAMES
 
 
 class ParamError(ValueError):
@@ -55,6 +56,34 @@ def _string(name, default, choices=None):
         raise ParamError('parameter %s is %r; it must be %s' % (
             rospy.resolve_name('~' + name), value, 'one of ' + ', '.join(choices) if choices else 'a string'))
     return value
+
+
+def _vector(name, default, low, high):
+    """A list of 6 numbers (one per UR joint, controller order), each in (low, high]; ParamError naming it."""
+    value = rospy.get_param('~' + name, list(default))
+    full = rospy.resolve_name('~' + name)
+    if not isinstance(value, (list, tuple)) or len(value) != len(JOINT_NAMES):
+        raise ParamError('parameter %s is %r; it must be a list of %d numbers (%s)'
+                         % (full, value, len(JOINT_NAMES), ', '.join(JOINT_NAMES)))
+    out = []
+    for joint, v in zip(JOINT_NAMES, value):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(float(v)) and low < v <= high):
+            raise ParamError('parameter %s: the value for %s is %r; it must be a number in (%g, %g]'
+                             % (full, joint, v, low, high))
+        out.append(float(v))
+    return out
+
+
+def read_limits():
+    """The arm's limits (trajectory.JointLimits) from the parameters; ParamError naming a bad one."""
+    try:
+        return trajectory.JointLimits(
+            velocity=_vector('joint_velocity_limits', trajectory.UR5E_MAX_JOINT_SPEED, 0.0, 3.1416),
+            acceleration=_vector('joint_acceleration_limits', trajectory.UR5E_MAX_JOINT_ACCELERATION, 0.0, 40.0),
+            tcp_speed=_number('tcp_speed_limit', trajectory.UR5E_MAX_TCP_SPEED, 0.0, 3.0, low_open=True),
+            max_duration=_number('max_motion_duration', 30.0, 0.0, 600.0, low_open=True))
+    except ValueError as error:
+        raise ParamError(str(error))
 
 
 def read_settings():
@@ -96,6 +125,7 @@ def read_settings():
     except ValueError as error:
         raise ParamError('parameter %s: %s' % (rospy.resolve_name('~kinematics_config'), error))
     other = dict(
+        limits=read_limits(),
         direction_sign=sign,
         kinematics=kinematics,
         base_frame=_string('base_frame', 'base_link'),
@@ -157,7 +187,8 @@ class RegraspServer(object):
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.arm = UR5eArm(params['trajectory_action'], params['joint_states_topic'],
                            params['program_running_topic'], params['kinematics'], params['acceleration'],
-                           joint_states_timeout=params['joint_states_timeout'])
+                           joint_states_timeout=params['joint_states_timeout'], limits=params['limits'],
+                           tcp_offset=settings.tcp_offset)
         self.gripper = Wsg50Gripper(params['gripper_namespace'], params['gripper_speed'], params['grasp_speed'],
                                     params['grasp_width'], params['min_grasp_force'], params['min_part_width'],
                                     status_timeout=params['gripper_status_timeout'],
