@@ -239,7 +239,7 @@ class UR5eArm(object):
         self.last_timing = timing
         if timing.scaled:
             rospy.loginfo_throttle(
-                5.0, 'regrasp: motion slowed to the arm\'s limits, %.2f s -> %.2f s (%s; peak %s %.2f -> %.2f rad/s); '
+                1.0, 'regrasp: motion slowed to the arm\'s limits, %.2f s -> %.2f s (%s; peak %s %.2f -> %.2f rad/s); '
                 'a slower speed parameter or a path further from singularities avoids it'
                 % (timing.nominal_duration, timing.duration, timing.reason, timing.peak_before[0],
                    timing.peak_before[1], timing.peak_after[1]))

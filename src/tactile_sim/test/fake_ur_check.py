@@ -224,6 +224,30 @@ class FakeURTest(unittest.TestCase):
         self.assertEqual(result.error_code, FollowJointTrajectoryResult.INVALID_GOAL)
         np.testing.assert_allclose(self.joints.positions(), q, atol=1e-9)  # nothing moved
 
+    def test_goal_over_the_velocity_limit_is_rejected(self):
+        q = self.joints.positions()
+        # Positions and times imply 5 rad/s on wrist 3 (limit pi): rejected, nothing moves.
+        step = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.5])
+        state, result = self.run_goal(make_goal([(q + step, 0.1)]))
+        self.assertEqual(state, GoalStatus.REJECTED)
+        self.assertEqual(result.error_code, FollowJointTrajectoryResult.INVALID_GOAL)
+        self.assertIn('wrist_3_joint', result.error_string)
+        self.assertIn('limit 3.142 rad/s', result.error_string)
+        # A slow move whose stated velocities are over the limit: rejected too.
+        goal = make_goal([(q + step, 2.0)])
+        goal.trajectory.points[0].velocities = [0.0, 0.0, 4.0, 0.0, 0.0, 0.0]
+        state, result = self.run_goal(goal)
+        self.assertEqual(state, GoalStatus.REJECTED)
+        self.assertIn('elbow_joint velocity 4.000 rad/s', result.error_string)
+        np.testing.assert_allclose(self.joints.positions(), q, atol=1e-9)  # nothing moved
+        # Just under the limit (0.5 rad in 0.16 s = 3.125 rad/s): accepted and executed.
+        state, result = self.run_goal(make_goal([(q + step, 0.16)]))
+        self.assertEqual(state, GoalStatus.SUCCEEDED)
+        np.testing.assert_allclose(self.joints.positions(), q + step, atol=1e-6)
+        self.assertTrue(self.joints.wait_at_rest())
+        state, result = self.run_goal(make_goal([(q, 0.5)]))
+        self.assertEqual(state, GoalStatus.SUCCEEDED)
+
     def test_cancel_stops_the_arm(self):
         target = self.joints.positions() + 0.5
         self.start_moving(target, 5.0)

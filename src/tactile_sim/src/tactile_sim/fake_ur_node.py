@@ -9,7 +9,9 @@ Provides (absolute names, as the real driver):
   error_code (INVALID_JOINTS -2, INVALID_GOAL -1) and an error_string saying what is wrong. The arm
   follows the trajectory exactly (actual = desired) at `~rate`, time-scaled by `~speed_scaling`, from
   where it is when the goal arrives (or at header.stamp, if that is in the future; a stamp in the past
-  counts as now). Feedback every cycle; SUCCESSFUL (0) at the end. Cancel holds the arm where it is and
+  counts as now). A goal whose point velocities, or the velocities implied by its positions and times (from
+  where the arm is), exceed `~joint_velocity_limits` is rejected (INVALID_GOAL, the error_string naming the
+  joint and its limit) and the arm does not move: the real arm would protective-stop. Feedback every cycle; SUCCESSFUL (0) at the end. Cancel holds the arm where it is and
   ends the goal PREEMPTED. path/goal tolerances and goal_time_tolerance are accepted but never violated.
 - `/joint_states` (sensor_msgs/JointState) at `~rate`, alphabetical joint order as the real driver
   (elbow, shoulder_lift, shoulder_pan, wrist_1..3), positions, velocities, zero efforts.
@@ -33,6 +35,8 @@ Parameters (private):
   [0.0, -1.571, 1.571, -1.571, -1.571, 0.0]: tool0 pointing down at about (0.492, 0.133, 0.488) m in
   base_link, above a table in front of the robot).
 - `speed_scaling` (float, default 1.0, range (0, 1]): the speed slider; 0.5 takes twice as long.
+- `joint_velocity_limits` (list of 6 floats, rad/s, controller order, default pi each (the UR5e's 180 deg/s,
+  ur_description's joint_limits.yaml), each in (0, 3.1416]): goals faster than these are rejected.
 - `program_running` (bool, default true): initial state of robot_program_running.
 - `kinematics` (dict, optional): DH overrides, keys `d`, `a`, `alpha` (6 floats each) and `theta`
   (6 joint offsets), as from a calibration YAML; default the UR5e nominal values.
@@ -93,8 +97,10 @@ class _ActiveGoal(object):
 class FakeURDriver(object):
     """The ROS side of the fake driver; all state is guarded by the action server's (re-entrant) lock."""
 
-    def __init__(self, rate, initial_positions, speed_scaling, program_running, kinematics):
+    def __init__(self, rate, initial_positions, speed_scaling, program_running, kinematics,
+                 velocity_limits=ur5e.UR5E_MAX_JOINT_SPEED):
         self.rate = rate
+        self.velocity_limits = np.array(velocity_limits, dtype=float)
         self.speed_scaling = speed_scaling
         self.kinematics = kinematics
         self.positions = np.array(initial_positions, dtype=float)
@@ -144,10 +150,15 @@ class FakeURDriver(object):
             rospy.logwarn('fake_ur_driver: rejecting goal (error_code %d): %s', code, text)
             handle.set_rejected(_result(code, text), text)
             return
+        ordered = ur5e.reorder_points(names, points)
+        code, text = ur5e.check_velocity_limits(self.positions, ordered, self.velocity_limits)
+        if code != ur5e.SUCCESSFUL:
+            rospy.logwarn_throttle(1.0, 'fake_ur_driver: rejecting goal (error_code %d): %s' % (code, text))
+            handle.set_rejected(_result(code, text), text)
+            return
         now = rospy.Time.now()
         start = trajectory.header.stamp if trajectory.header.stamp > now else now
-        sampler = ur5e.TrajectorySampler(self.positions, ur5e.reorder_points(names, points),
-                                         self.speed_scaling, self.velocities)
+        sampler = ur5e.TrajectorySampler(self.positions, ordered, self.speed_scaling, self.velocities)
         abort_at = None
         if self.abort_next:
             self.abort_next = False
@@ -306,17 +317,27 @@ def _read_parameters():
     if not isinstance(running, bool):
         raise ValueError('~program_running must be a bool, got %r' % (running,))
     kinematics = ur5e.UR5eKinematics(rospy.get_param('~kinematics', None))
-    return rate, initial, scaling, running, kinematics
+    raw = rospy.get_param('~joint_velocity_limits', list(ur5e.UR5E_MAX_JOINT_SPEED))
+    try:
+        limits = [float(v) for v in raw]
+    except (TypeError, ValueError):
+        raise ValueError('~joint_velocity_limits must be a list of 6 numbers, got %r' % (raw,))
+    if len(limits) != 6:
+        raise ValueError('~joint_velocity_limits must be 6 numbers (%s), got %r' % (', '.join(ur5e.JOINT_NAMES), raw))
+    for name, value in zip(ur5e.JOINT_NAMES, limits):
+        if not (math.isfinite(value) and 0.0 < value <= 3.1416):
+            raise ValueError('~joint_velocity_limits: %s is %r; it must be in (0, 3.1416] rad/s' % (name, value))
+    return rate, initial, scaling, running, kinematics, limits
 
 
 def main(argv=None):
     rospy.init_node('fake_ur_driver', argv=argv)
     try:
-        rate, initial, scaling, running, kinematics = _read_parameters()
+        rate, initial, scaling, running, kinematics, limits = _read_parameters()
     except ValueError as error:
         rospy.logfatal('fake_ur_driver: %s', error)
         return 1
-    driver = FakeURDriver(rate, initial, scaling, running, kinematics)
+    driver = FakeURDriver(rate, initial, scaling, running, kinematics, limits)
     rospy.on_shutdown(driver.shutdown)
     rospy.loginfo('fake_ur_driver: running at %.0f Hz, speed scaling %.2f, External Control %s',
                   rate, scaling, 'running' if running else 'stopped')

@@ -8,6 +8,8 @@ This is the arithmetic behind the fake UR5e driver (`tactile_sim.fake_ur_node`):
   `base_link` (REP-103: x forward, i.e. `base` turned by pi about z).
 - `validate_trajectory`: the checks ros_control's joint_trajectory_controller makes on a
   FollowJointTrajectory goal, on plain Python data, returning a control_msgs error code and a message.
+- `check_velocity_limits`: what the real arm protective-stops on, checked before a goal is accepted: the
+  points' velocities and those implied by consecutive positions and times against the joint speed limits.
 - `TrajectorySampler`: time-parameterised interpolation of a validated trajectory from the arm's state
   when the trajectory starts, with the time scaling of the UR driver's scaled controller.
 
@@ -36,6 +38,12 @@ INVALID_JOINTS = -2
 OLD_HEADER_TIMESTAMP = -3
 PATH_TOLERANCE_VIOLATED = -4
 GOAL_TOLERANCE_VIOLATED = -5
+
+# The UR5e's joint speed limit, 180 deg/s = pi rad/s for all six joints: ur_description's
+# config/ur5e/joint_limits.yaml (ros-industrial/universal_robot, Universal_Robots_ROS_Description).
+UR5E_MAX_JOINT_SPEED = (math.pi,) * 6
+# Relative excess over a limit that still passes (rounding in the sender's arithmetic).
+LIMIT_TOLERANCE = 1e-6
 
 # UR5e nominal DH parameters (ur_description default_kinematics / Universal Robots' DH table).
 UR5E_DH = {
@@ -237,6 +245,34 @@ def reorder_points(joint_names, points):
         v = np.array([float(velocities[i]) for i in index]) if len(velocities) else None
         ordered.append((p, v, float(tfs)))
     return ordered
+
+
+def check_velocity_limits(start_positions, points, limits=UR5E_MAX_JOINT_SPEED):
+    """(SUCCESSFUL, '') or (INVALID_GOAL, text naming the joint) for a trajectory that would exceed the joint
+    speed limits: a point's velocity, or the velocity implied by two consecutive positions and their times
+    (from ``start_positions``, the arm's joints when the goal arrives, at t = 0), above ``limits`` (rad/s, six,
+    controller order) by more than LIMIT_TOLERANCE. ``points`` come from `reorder_points`."""
+    limit = np.asarray(limits, dtype=float)
+    allowed = limit * (1.0 + LIMIT_TOLERANCE)
+    previous, previous_t = _vector6(start_positions, 'start_positions'), 0.0
+    for index, (positions, velocities, tfs) in enumerate(points):
+        if velocities is not None:
+            over = np.abs(velocities) > allowed
+            if np.any(over):
+                j = int(np.argmax(np.abs(velocities) / limit))
+                return INVALID_GOAL, ('point %d: %s velocity %.3f rad/s exceeds its limit %.3f rad/s; the arm would '
+                                      'protective-stop (slow the trajectory down)'
+                                      % (index, JOINT_NAMES[j], velocities[j], limit[j]))
+        if tfs > previous_t:
+            implied = (np.asarray(positions) - previous) / (tfs - previous_t)
+            if np.any(np.abs(implied) > allowed):
+                j = int(np.argmax(np.abs(implied) / limit))
+                return INVALID_GOAL, ('%s would move %.3f rad in %.3f s (%.3f rad/s) to point %d, over its limit '
+                                      '%.3f rad/s; the arm would protective-stop (slow the trajectory down)'
+                                      % (JOINT_NAMES[j], positions[j] - previous[j], tfs - previous_t, implied[j],
+                                         index, limit[j]))
+        previous, previous_t = np.asarray(positions, dtype=float), tfs
+    return SUCCESSFUL, ''
 
 
 class TrajectorySampler(object):

@@ -271,5 +271,26 @@ class SamplerTest(unittest.TestCase):
         np.testing.assert_allclose(s.sample(0.5)[0], 0.5 * (self.A + self.B))
 
 
+class VelocityLimitTest(unittest.TestCase):
+
+    def test_stated_and_implied_velocities_against_the_limits(self):
+        start = np.zeros(6)
+        step = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.5])
+        ok = ur5e.check_velocity_limits(start, [(step, None, 0.5 / math.pi * 1.0001)])
+        self.assertEqual(ok, (ur5e.SUCCESSFUL, ''))
+        code, text = ur5e.check_velocity_limits(start, [(step, None, 0.5 / math.pi * 0.999)])
+        self.assertEqual(code, ur5e.INVALID_GOAL)
+        self.assertIn('wrist_3_joint', text)
+        # Implied between two later points, not from the start.
+        code, text = ur5e.check_velocity_limits(start, [(step, None, 1.0), (2 * step, None, 1.1)])
+        self.assertIn('to point 1', text)
+        code, text = ur5e.check_velocity_limits(start, [(step, np.array([0, 0, 0, 0, -3.2, 0.0]), 1.0)])
+        self.assertEqual(code, ur5e.INVALID_GOAL)
+        self.assertIn('wrist_2_joint velocity -3.200', text)
+        code, _ = ur5e.check_velocity_limits(start, [(step, np.array([0, 0, 0, 0, -3.2, 0.0]), 1.0)],
+                                             limits=[4.0] * 6)
+        self.assertEqual(code, ur5e.SUCCESSFUL)
+
+
 if __name__ == '__main__':
     unittest.main()
