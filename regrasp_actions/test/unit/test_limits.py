@@ -192,7 +192,8 @@ class EdgeTest(Checks):
         slow = tr.limit_timing(self.path, self.times, tr.JointLimits(velocity=[0.2] * 6))
         tr.limit_timing(self.path, self.times, tr.JointLimits(velocity=[0.2] * 6, max_duration=slow.duration + 1e-3))
         with self.assertRaises(tr.LimitError) as raised:
-            tr.limit_timing(self.path, self.times, tr.JointLimits(velocity=[0.2] * 6, max_duration=slow.duration - 1e-3))
+            tr.limit_timing(self.path, self.times,
+                            tr.JointLimits(velocity=[0.2] * 6, max_duration=slow.duration - 1e-3))
         self.assertIn('wrist_2_joint speed', str(raised.exception))
 
     def test_bad_limits_name_the_value(self):
