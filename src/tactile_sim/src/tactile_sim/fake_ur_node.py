@@ -12,7 +12,8 @@ Provides (absolute names, as the real driver):
   counts as now). A goal whose point velocities, or the velocities implied by its positions and times (from
   where the arm is), exceed `~joint_velocity_limits` is rejected (INVALID_GOAL, the error_string naming the
   joint and its limit) and the arm does not move: the real arm would protective-stop. Feedback every cycle;
-  SUCCESSFUL (0) at the end. Cancel holds the arm where it is and ends the goal PREEMPTED. path/goal tolerances and goal_time_tolerance are accepted but never violated.
+  SUCCESSFUL (0) at the end. Cancel holds the arm where it is and ends the goal PREEMPTED.
+  path/goal tolerances and goal_time_tolerance are accepted but never violated.
 - `/joint_states` (sensor_msgs/JointState) at `~rate`, alphabetical joint order as the real driver
   (elbow, shoulder_lift, shoulder_pan, wrist_1..3), positions, velocities, zero efforts.
 - tf: static `base_link` -> `base` (pi about z); at `~rate` `base_link` -> `tool0` and
