@@ -243,7 +243,9 @@ class FakeURTest(unittest.TestCase):
         # Just under the limit (0.5 rad in 0.16 s = 3.125 rad/s): accepted and executed.
         state, result = self.run_goal(make_goal([(q + step, 0.16)]))
         self.assertEqual(state, GoalStatus.SUCCEEDED)
-        np.testing.assert_allclose(self.joints.positions(), q + step, atol=1e-6)
+        # (/joint_states is a separate topic: the final state may arrive just after the result.)
+        self.assertTrue(wait_for(lambda: np.max(np.abs(self.joints.positions() - (q + step))) < 1e-6, 2.0),
+                        'the accepted goal did not reach its point')
         self.assertTrue(self.joints.wait_at_rest())
         state, result = self.run_goal(make_goal([(q, 0.5)]))
         self.assertEqual(state, GoalStatus.SUCCEEDED)
