@@ -25,6 +25,7 @@
   <exec_depend>rotation_detector</exec_depend>
   <exec_depend>object_size</exec_depend>
 
+  <test_depend>python3-rospkg</test_depend>
   <test_depend>rosunit</test_depend>
   <test_depend>python3-nose</test_depend>
   <test_depend>rostest</test_depend>

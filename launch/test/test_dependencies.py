@@ -28,6 +28,11 @@ THIRD_PARTY = {
     'setuptools': 'python3-setuptools',
     'yaml': 'python3-yaml',
 }
+# Keys of package.xml that are not ROS packages: each is in rosdistro's rosdep/base.yaml or rosdep/python.yaml
+# (checked against ros/rosdistro of 2026-08-22). A new one must be looked up there before it is added here.
+SYSTEM_KEYS = set(THIRD_PARTY.values()) | {'eigen', 'gtest', 'libjpeg', 'libopencv-dev', 'libpcl-all-dev'}
+# ROS packages that this machine may not have installed: the drivers' (../shared/vendor, compat/).
+DRIVER_PACKAGES = {'control_msgs', 'wsg_50_common', 'wsg_50_driver'}
 STDLIB = sysconfig.get_paths()['stdlib']
 
 
@@ -124,6 +129,20 @@ class DependenciesTest(unittest.TestCase):
                     if module not in ros:
                         unknown.append('%s:%d imports %s' % (os.path.relpath(path, ROOT), line, module))
         self.assertFalse(unknown, 'modules with no rosdep key in THIRD_PARTY:\n  ' + '\n  '.join(unknown))
+
+
+    def test_every_key_resolves(self):
+        # A key that is neither a ROS package nor a known system key stops `rosdep install` on a lab machine.
+        import rospkg
+        ros = set(rospkg.RosPack().list()) | DRIVER_PACKAGES
+        unknown = []
+        for rel, pkg in sorted(find_packages(ROOT).items()):
+            for dep in (pkg.build_depends + pkg.buildtool_depends + pkg.build_export_depends + pkg.exec_depends +
+                        pkg.test_depends + pkg.doc_depends):
+                if dep.name not in ros and dep.name not in SYSTEM_KEYS:
+                    unknown.append('%s/package.xml: %s' % (rel, dep.name))
+        self.assertFalse(unknown, 'keys that are neither ROS packages nor known rosdep keys:\n  ' +
+                         '\n  '.join(unknown))
 
 
 if __name__ == '__main__':
