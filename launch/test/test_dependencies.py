@@ -12,6 +12,7 @@ import sys
 import sysconfig
 import unittest
 
+import rospkg
 from catkin_pkg.packages import find_packages
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
@@ -114,7 +115,6 @@ class DependenciesTest(unittest.TestCase):
     def test_third_party_modules_are_known(self):
         # A module that is neither ours, a ROS package nor in THIRD_PARTY would be mapped to a key of its own
         # name, which rosdep does not know: catch it here rather than on a lab machine.
-        import rospkg
         ros = set(rospkg.RosPack().list())
         packages = find_packages(ROOT)
         ours = set(p.name for p in packages.values())
@@ -130,10 +130,8 @@ class DependenciesTest(unittest.TestCase):
                         unknown.append('%s:%d imports %s' % (os.path.relpath(path, ROOT), line, module))
         self.assertFalse(unknown, 'modules with no rosdep key in THIRD_PARTY:\n  ' + '\n  '.join(unknown))
 
-
     def test_every_key_resolves(self):
         # A key that is neither a ROS package nor a known system key stops `rosdep install` on a lab machine.
-        import rospkg
         ros = set(rospkg.RosPack().list()) | DRIVER_PACKAGES
         unknown = []
         for rel, pkg in sorted(find_packages(ROOT).items()):
