@@ -46,8 +46,12 @@ class SimTrialsSignalTest(unittest.TestCase):
         self.assertGreaterEqual(len(nodes), 10, 'the trial did not start within 60 s (%d processes)' % len(nodes))
         tool.send_signal(sig)
         out, _ = tool.communicate(timeout=90)
-        time.sleep(1.0)
+        # sim_trials returns once it has signalled them; on a loaded machine they may need a few seconds to go.
+        deadline = time.time() + 15.0
         left = processes_of(port)
+        while left and time.time() < deadline:
+            time.sleep(0.5)
+            left = processes_of(port)
         for pid in left:   # never leave them behind, whatever the verdict
             os.kill(pid, signal.SIGKILL)
         self.assertEqual(left, [], 'processes of the trial still running after %s' % signal.Signals(sig).name)
