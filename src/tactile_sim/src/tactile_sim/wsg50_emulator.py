@@ -108,6 +108,7 @@ class Wsg50Emulator(object):
         self._connected = False
         self._running = False
         self._listener = None
+        self._port = None
         self._thread = None
         self.counts = collections.Counter()   # command id -> frames received (bad ones included)
         self.errors = []              # (time, text) of malformed frames and failed sends, most recent last
@@ -117,7 +118,7 @@ class Wsg50Emulator(object):
 
     @property
     def port(self):
-        return self._listener.getsockname()[1] if self._listener is not None else None
+        return self._port
 
     def start(self):
         listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
@@ -129,6 +130,7 @@ class Wsg50Emulator(object):
             listener.close()
             raise
         self._listener = listener
+        self._port = listener.getsockname()[1]
         self._running = True
         self._thread = threading.Thread(target=self._serve, name='wsg50_emulator', daemon=True)
         self._thread.start()
@@ -457,4 +459,3 @@ class Wsg50Emulator(object):
         p.GET_SPEED: _on_query, p.GET_FORCE: _on_query, p.TARE: _on_simple, p.LOOP: _on_simple,
         p.DISCONNECT: _on_simple,
     }
-

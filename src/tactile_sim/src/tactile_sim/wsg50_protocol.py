@@ -172,8 +172,8 @@ class Frame(object):
 class FrameDecoder(object):
     """Cuts a byte stream into frames. `feed(data)` -> list of `Frame` (complete ones, in order).
 
-    Bytes before a preamble are skipped (and counted in `skipped`). A frame whose CRC does not match comes out
-    with `error` set (its id is the header's), and so does a header announcing more than `max_payload` bytes
+    Bytes before a preamble are skipped (and counted in `skipped`), so is an 0xAA before one. A frame whose
+    CRC does not match comes out with `error` set (its id is the header's), and so does a header announcing more than `max_payload` bytes
     (then the decoder drops that header and looks for the next preamble).
     """
 
@@ -200,6 +200,11 @@ class FrameDecoder(object):
             if start:
                 self.skipped += start
                 del self._buf[:start]
+            if len(self._buf) > 3 and self._buf[3] == 0xAA:
+                # A run of more than three 0xAA: the preamble is the last three (no command id is 0xAA).
+                self.skipped += 1
+                del self._buf[:1]
+                continue
             if len(self._buf) < HEADER_LEN:
                 return frames
             cmd_id, length = struct.unpack_from('<BH', self._buf, 3)
