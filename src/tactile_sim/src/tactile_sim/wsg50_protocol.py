@@ -173,8 +173,8 @@ class FrameDecoder(object):
     """Cuts a byte stream into frames. `feed(data)` -> list of `Frame` (complete ones, in order).
 
     Bytes before a preamble are skipped (and counted in `skipped`), so is an 0xAA before one. A frame whose
-    CRC does not match comes out with `error` set (its id is the header's), and so does a header announcing more than `max_payload` bytes
-    (then the decoder drops that header and looks for the next preamble).
+    CRC does not match comes out with `error` set (its id is the header's), and so does a header announcing
+    more than `max_payload` bytes (then the decoder drops that header and looks for the next preamble).
     """
 
     def __init__(self, max_payload=MAX_PAYLOAD):
