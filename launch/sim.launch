@@ -17,6 +17,8 @@
   <arg name="table_height" default="0.0" doc="m, table top in base_link"/>
   <arg name="sensor" default="mini" doc="simulated GelSight: mini (320x240 at 25 fps) | r15 (640x480 at 30 fps)"/>
   <arg name="seed" default="0"/>
+  <arg name="wsg" default="fake"
+       doc="fake (tactile_sim's fake_wsg_driver) | driver (the real wsg_50_driver on tactile_sim's WSG50 emulator)"/>
   <!-- the stack -->
   <arg name="policy" default="secant" doc="secant | paper"/>
   <arg name="max_attempts" default="6"/>
@@ -34,16 +36,38 @@
   <node pkg="tactile_sim" type="fake_ur_driver" name="fake_ur_driver" output="screen">
     <param name="rate" value="125"/>
   </node>
-  <node pkg="tactile_sim" type="fake_wsg_driver" name="wsg_50_driver" output="screen">
+  <node if="$(eval wsg == 'fake')" pkg="tactile_sim" type="fake_wsg_driver" name="wsg_50_driver" output="screen">
     <param name="rate" value="50"/>
     <remap from="/joint_states" to="/wsg_50_driver/joint_states"/>
   </node>
+  <!-- wsg:=driver: the real wsg_50_driver (polling, as robot.launch starts it) on tactile_sim's WSG50 emulator, on a
+       free port that the launch-prefix hands the driver once the emulator has bound it. -->
+  <group if="$(eval wsg == 'driver')">
+    <arg name="wsg_50_driver_path" value="$(find wsg_50_driver)"
+         doc="wsg:=driver needs wsg_50_driver (github.com/nalt/wsg50-ros-pkg, built from source; tactile_sim/README.md)"/>
+    <node pkg="tactile_sim" type="wsg50_emulator" name="wsg50_emulator" output="screen">
+      <param name="port" value="0"/>
+      <param name="bound_port" value="0"/>
+      <param name="rate" value="50"/>
+    </node>
+    <node pkg="wsg_50_driver" type="wsg_50_ip" name="wsg_50_driver" output="screen"
+          launch-prefix="$(find tactile_sim)/scripts/wsg50_emulator_port /wsg50_emulator/bound_port">
+      <param name="ip" type="string" value="127.0.0.1"/>
+      <param name="port" type="int" value="0"/>
+      <param name="protocol" type="string" value="tcp"/>
+      <param name="com_mode" type="string" value="polling"/>
+      <param name="rate" type="double" value="50"/>
+      <param name="grasping_force" type="double" value="0"/>
+      <remap from="/joint_states" to="/wsg_50_driver/joint_states"/>
+    </node>
+  </group>
   <!-- Publishes the GelSight's images (/gelsight/image_raw) and its mount tool0 -> gelsight_optical_frame. -->
   <node pkg="tactile_sim" type="sim_world" name="sim_world" output="screen">
     <param name="sensor" value="$(arg sensor)"/>
     <param name="table_height" value="$(arg table_height)"/>
     <param name="tcp_length" value="0.15"/>
     <param name="seed" value="$(arg seed)"/>
+    <param if="$(eval wsg == 'driver')" name="wsg_status_topic" value="/wsg50_emulator/fingers"/>
   </node>
   <group ns="k4a">
     <node pkg="tactile_sim" type="fake_kinect" name="fake_kinect" output="screen">
@@ -63,6 +87,9 @@
     <arg name="tcp_offset" value="0.15"/>
     <arg name="server_overrides" value="$(arg server_overrides)"/>
   </include>
+
+  <!-- nalt's driver built with GCC >= 12 publishes no status in polling mode (tactile_sim/README.md) -->
+  <param if="$(eval wsg == 'driver')" name="/regrasp_server/gripper_status" value="false"/>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find tactile_regrasp)/config/regrasp.rviz"/>
 </launch>

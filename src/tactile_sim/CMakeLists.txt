@@ -21,4 +21,12 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/fake_wsg.test)
   add_rostest(test/fake_wsg.test ARGS silent:=true)
   add_rostest(test/fake_ur.test)
+  # The real wsg_50_driver (nalt/wsg50-ros-pkg, source only) against the WSG50 emulator, when it is in the workspace
+  # or an underlay (package.xml test_depend orders it first).
+  find_package(wsg_50_driver QUIET)
+  if(wsg_50_driver_FOUND)
+    add_rostest(test/wsg_driver.test)
+  else()
+    message(STATUS "tactile_sim: wsg_50_driver not found; test/wsg_driver.test (the real driver on the emulator) is skipped")
+  endif()
 endif()

@@ -15,6 +15,15 @@ still runs waits for it, up to that call's limit. A missing service fails after 
 ends): `move`, `grasp`, `release` (wsg_50_common/Move, mm and mm/s), `set_force` (Conf, N), `ack`, `stop`
 (std_srvs/Empty), and its `status` topic. A grasp is judged from the reported width and force (the driver
 answers error 0 also when the fingers closed on nothing), not from the service's error code alone.
+
+The real wsg_50_driver (tested against tactile_sim's WSG50 emulator, tactile_sim/README.md) differs from our fake:
+its Move/Incr `error` is 0 or 255 (its own -1 for any GCL status but E_SUCCESS: no part found, axis blocked,
+aborted, a refused command; the GCL code only goes to its stderr), a width outside [0, 110] makes the call fail
+(no code); an empty grasp answers 255. So a grasp answering 255 is judged "not holding" (with the status, if
+any), not raised. Built with GCC >= 12 it publishes no `status` at all in polling mode (its getStateValues
+returns the address of a local array, which GCC turns into NULL, and the timer then skips the publication):
+``use_status=False`` (server parameter ``gripper_status``) runs without the topic: liveness from the calls
+only, a grasp held when the driver answered 0 (the gripper found a part), holding until the next move/release.
 """
 import threading
 import time
@@ -34,7 +43,9 @@ _GCL = ('E_SUCCESS E_NOT_AVAILABLE E_NO_SENSOR E_NOT_INITIALIZED E_ALREADY_RUNNI
         'E_CMD_FAILED E_CMD_ABORTED E_INVALID_HANDLE E_NOT_FOUND E_NOT_OPEN E_IO_ERROR E_INVALID_PARAMETER '
         'E_INDEX_OUT_OF_BOUNDS E_CMD_PENDING E_OVERRUN E_RANGE_ERROR E_AXIS_BLOCKED E_FILE_EXISTS').split()
 ERROR_NAMES = dict(enumerate(_GCL))
-ERROR_NAMES[255] = 'out of range'
+ERROR_NAMES[255] = ('refused or failed: wsg_50_driver answers 255 for any gripper status but E_SUCCESS (no part '
+                    'found, axis blocked, aborted, ...); the gripper\'s code is in the driver\'s log')
+REFUSED = 255
 HOLD_SETTLE = 0.5  # s the status may take after `grasp` returns to show the part held
 
 
@@ -42,7 +53,8 @@ class Wsg50Gripper(object):
     """WSG50 through wsg_50_driver's services; ``namespace`` is the driver node's name."""
 
     def __init__(self, namespace='/wsg_50_driver', speed=100.0, grasp_speed=50.0, grasp_width=0.0,
-                 min_force=1.0, min_part_width=2.0, service_timeout=0.3, status_timeout=0.5, call_margin=2.0):
+                 min_force=1.0, min_part_width=2.0, service_timeout=0.3, status_timeout=0.5, call_margin=2.0,
+                 use_status=True):
         self.ns = rospy.resolve_name(namespace).rstrip('/')
         self.speed = speed
         self.grasp_speed = grasp_speed
@@ -52,6 +64,8 @@ class Wsg50Gripper(object):
         self.service_timeout = service_timeout
         self.status_timeout = status_timeout
         self.call_margin = call_margin
+        self.use_status = use_status
+        self._held = False           # without status: the last grasp answered 0 and nothing opened since
         self._cond = threading.Condition()
         self._status = None
         self._status_count = 0
@@ -86,6 +100,8 @@ class Wsg50Gripper(object):
                 return ('%s has not returned after %.1f s (limit %.1f s: the motion plus call_margin); is '
                         'wsg_50_driver hung?' % (name, now - start, limit))
             return ''
+        if not self.use_status:
+            return ''
         if since is None:
             return 'no gripper status on %s yet' % self.status_topic
         if now - since > self.status_timeout:
@@ -105,11 +121,12 @@ class Wsg50Gripper(object):
                 rospy.wait_for_service(self.names[name], timeout=0.05)
             except rospy.ROSException:
                 out.append('gripper service %s' % self.names[name])
-        if self._status is None:
+        if self._status is None and self.use_status:
             out.append('gripper status on %s' % self.status_topic)
         return out
 
-    def _call(self, name, *args):
+    def _call(self, name, *args, **kwargs):
+        accept = kwargs.get('accept', (0,))
         service = self.names[name]
         limit = self._limit(args)
         with self._cond:
@@ -142,7 +159,7 @@ class Wsg50Gripper(object):
                     self._status_time = max(self._status_time, rospy.get_time())
             self._call_lock.release()
         code = getattr(response, 'error', 0)
-        if code != 0:
+        if code not in accept:
             raise GripperError('%s%s answered error %d (%s)' % (self.names[name], _args(args), code,
                                                                 ERROR_NAMES.get(code, 'unknown')))
         return response
@@ -161,27 +178,37 @@ class Wsg50Gripper(object):
             return self._status
 
     def open(self, width):
+        self._held = False
         self._call('move', float(width), float(self.speed))
 
     def release(self, width):
+        self._held = False
         self._call('release', float(width), float(self.speed))
 
     def grasp(self, force):
+        self._held = False
         self._call('set_force', float(force))
-        self._call('grasp', float(self.grasp_width), float(self.grasp_speed))
+        code = self._call('grasp', float(self.grasp_width), float(self.grasp_speed), accept=(0, REFUSED)).error
+        answer = 'grasp answered %d%s' % (code, ' (no part found, or refused: see the driver\'s log)'
+                                          if code == REFUSED else '')
+        if not self.use_status:
+            self._held = code == 0
+            return self._held, answer
         # The status may lag the service's return by a cycle or two (force still 0 while "Grasping"): give it
         # HOLD_SETTLE seconds to show the grip before calling the grasp empty.
         status = self._fresh_status()
         deadline = time.monotonic() + HOLD_SETTLE
         while not self._holds(status) and time.monotonic() < deadline:
             status = self._fresh_status()
-        text = 'width %.1f mm, force %.1f N, status %r' % (status.width, status.force, status.status)
+        text = '%s; width %.1f mm, force %.1f N, status %r' % (answer, status.width, status.force, status.status)
         return self._holds(status), text
 
     def _holds(self, status):
         return status.force >= self.min_force and status.width >= self.grasp_width + self.min_part_width
 
     def is_holding(self):
+        if not self.use_status:
+            return self._held
         with self._cond:
             status = self._status
         return status is not None and self._holds(status)

@@ -57,6 +57,13 @@ def _string(name, default, choices=None):
     return value
 
 
+def _bool(name, default):
+    value = rospy.get_param('~' + name, default)
+    if not isinstance(value, bool):
+        raise ParamError('parameter %s is %r; it must be true or false' % (rospy.resolve_name('~' + name), value))
+    return value
+
+
 def read_settings():
     """(Settings, other parameters dict); raises ParamError naming the bad parameter."""
     d = Settings()
@@ -118,6 +125,7 @@ def read_settings():
         joint_states_timeout=_number('joint_states_timeout', 0.5, 0.0, 10.0, low_open=True),
         gripper_status_timeout=_number('gripper_status_timeout', 0.5, 0.0, 10.0, low_open=True),
         gripper_call_margin=_number('gripper_call_margin', 2.0, 0.0, 60.0, low_open=True),
+        gripper_status=_bool('gripper_status', True),
     )
     try:
         s.validate()
@@ -161,7 +169,8 @@ class RegraspServer(object):
         self.gripper = Wsg50Gripper(params['gripper_namespace'], params['gripper_speed'], params['grasp_speed'],
                                     params['grasp_width'], params['min_grasp_force'], params['min_part_width'],
                                     status_timeout=params['gripper_status_timeout'],
-                                    call_margin=params['gripper_call_margin'])
+                                    call_margin=params['gripper_call_margin'],
+                                    use_status=params['gripper_status'])
         self.detector = RotationMonitor('rotation_state', params['detector_reset_service'], settings.reset_timeout,
                                         settings.blackout_timeout)
         self._object_lock = threading.Lock()

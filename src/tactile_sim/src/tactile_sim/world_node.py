@@ -18,8 +18,10 @@ Parameters
   (with `publish_gel_tf`, true) and used for the sign of the rendered rotation (`tactile_sim.world`).
 Bad parameters: a fatal log naming them, exit status 1.
 
-Subscribed: `/joint_states` (only the six UR joints, by name; the WSG's finger joints are ignored),
-`/wsg_50_driver/status` (wsg_50_common/Status).
+Subscribed: `/joint_states` (only the six UR joints, by name; the WSG's finger joints are ignored), the
+fingers on `~wsg_status_topic` (wsg_50_common/Status; default `/wsg_50_driver/status`, the fake driver's; with
+the real driver and the WSG50 emulator `/wsg50_emulator/fingers`: the real driver publishes no status while a
+motion call blocks, and its status text is not the model's words).
 
 Published
 - `/tactile_sim/object_between_fingers` (std_msgs/Float32, mm, NaN = nothing) at 50 Hz.
@@ -191,7 +193,10 @@ class SimWorldNode(object):
         self.info_pub = rospy.Publisher(INFO_TOPIC, CameraInfo, queue_size=2)
         self.truth_pub = rospy.Publisher(TRUTH_TOPIC, String, queue_size=10)
         rospy.Subscriber('/joint_states', JointState, self._on_joints, queue_size=20)
-        rospy.Subscriber(STATUS_TOPIC, Status, self._on_status, queue_size=10)
+        status_topic = rospy.get_param('~wsg_status_topic', STATUS_TOPIC)
+        if not isinstance(status_topic, str) or not status_topic:
+            raise ValueError('parameter ~wsg_status_topic = %r is not a topic name' % (status_topic,))
+        rospy.Subscriber(status_topic, Status, self._on_status, queue_size=10)
         rospy.Service('~blackout', SetBool, self._on_blackout)
         self._timers = [rospy.Timer(rospy.Duration(1.0 / PUBLISH_RATE), self._publish_state),
                         rospy.Timer(rospy.Duration(1.0 / self.world.config.fps), self._publish_frame)]
