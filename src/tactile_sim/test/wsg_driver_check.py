@@ -153,5 +153,6 @@ class WsgDriverTest(unittest.TestCase):
         self.assertIn(NS + '/move', services)
         self.assertTrue(math.isfinite(self.fingers.width))
 
+
 if __name__ == '__main__':
     rostest.rosrun('tactile_sim', 'wsg_driver', WsgDriverTest)
