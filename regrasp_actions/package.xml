@@ -29,4 +29,5 @@
   <test_depend>python3-nose</test_depend>
   <test_depend>rostest</test_depend>
   <test_depend>tactile_sim</test_depend>
+  <test_depend>wsg_50_driver</test_depend>
 </package>
