@@ -38,7 +38,7 @@ Faults (simulation only; each applies once)
   rebooting gripper; else an orderly FIN). The emulator then accepts a new connection.
 
 Threads: one, started by `start()`, accepts, reads, advances the model and writes; `close()` stops it and
-closes the sockets. Every other method may be called from any thread.
+closes the sockets (after serving a connected client up to ``linger`` s more). Every other method may be called from any thread.
 """
 import collections
 import math
@@ -107,6 +107,7 @@ class Wsg50Emulator(object):
         self._drop = None             # None or reset (bool)
         self._connected = False
         self._running = False
+        self._linger_until = 0.0
         self._listener = None
         self._port = None
         self._thread = None
@@ -137,11 +138,16 @@ class Wsg50Emulator(object):
         self._log('info', 'WSG50 emulator listening on %s:%d' % (self.host, self.port))
         return self.port
 
-    def close(self, timeout=2.0):
-        """Stop the thread, close the client and the listening socket."""
+    def close(self, timeout=2.0, linger=0.0):
+        """Stop the thread, close the client and the listening socket.
+
+        ``linger`` s: a connected client is still served that long, or until it goes (the driver, on SIGINT,
+        announces its disconnect after a second; without an answer it spins until killed).
+        """
+        self._linger_until = self._clock() + max(0.0, linger)
         self._running = False
         if self._thread is not None:
-            self._thread.join(timeout)
+            self._thread.join(timeout + max(0.0, linger))
         if self._listener is not None:
             self._listener.close()
 
@@ -228,7 +234,7 @@ class Wsg50Emulator(object):
         out = collections.deque()   # (send time, frame bytes), sent in order
         with self._lock:
             self._connected = True
-        while self._running:
+        while self._running or self._clock() < self._linger_until:
             with self._lock:
                 drop = self._drop
                 busy = self._pending is not None

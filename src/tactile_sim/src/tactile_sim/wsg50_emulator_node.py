@@ -46,6 +46,7 @@ from tactile_sim import wsg50_emulator
 from tactile_sim import wsg50_protocol as p
 
 OBJECT_TOPIC = '/tactile_sim/object_between_fingers'
+SHUTDOWN_LINGER = 3.0  # s a connected driver is still served at shutdown
 _LOG = {'info': rospy.loginfo, 'warn': rospy.logwarn, 'error': rospy.logerr}
 
 
@@ -141,7 +142,8 @@ class Wsg50EmulatorNode(object):
                     if not rospy.is_shutdown():
                         rospy.logwarn('wsg50_emulator: %s', err)
         finally:
-            self.emulator.close()
+            # The driver, on SIGINT, announces its disconnect a second later and hangs without an answer.
+            self.emulator.close(linger=SHUTDOWN_LINGER)
         return 0 if rospy.is_shutdown() else 1
 
 

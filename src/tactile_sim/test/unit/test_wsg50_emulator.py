@@ -2,6 +2,7 @@
 driver's cmd_submit (send one frame; read replies, again while E_CMD_PENDING)."""
 import socket
 import struct
+import threading
 import time
 import unittest
 
@@ -267,6 +268,20 @@ class FaultTest(EmulatorCase):
         self.emu.close()
         self.assertFalse(self.emu.alive)
         self.assertRaises(OSError, socket.create_connection, ('127.0.0.1', self.emu.port), 0.5)
+
+
+class LingerTest(EmulatorCase):
+
+    def test_close_serves_the_client_until_it_goes(self):
+        closer = threading.Thread(target=self.emu.close, kwargs={'linger': 2.0})
+        start = time.monotonic()
+        closer.start()
+        time.sleep(0.2)
+        self.assertEqual(self.client.status(p.DISCONNECT, pending=False), p.E_SUCCESS)  # the driver's goodbye
+        self.client.close()
+        closer.join(3.0)
+        self.assertFalse(self.emu.alive)
+        self.assertLess(time.monotonic() - start, 1.0)
 
 
 class ConfigTest(unittest.TestCase):
