@@ -38,7 +38,8 @@ Faults (simulation only; each applies once)
   rebooting gripper; else an orderly FIN). The emulator then accepts a new connection.
 
 Threads: one, started by `start()`, accepts, reads, advances the model and writes; `close()` stops it and
-closes the sockets (after serving a connected client up to ``linger`` s more). Every other method may be called from any thread.
+closes the sockets (after serving a connected client up to ``linger`` s more). Every other method may be
+called from any thread.
 """
 import collections
 import math
