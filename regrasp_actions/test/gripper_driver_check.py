@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """rostest: regrasp_actions' Wsg50Gripper through the real wsg_50_driver on tactile_sim's WSG50 emulator
 (test/gripper_driver.test), as sim.launch wsg:=driver runs it (use_status=False: the driver publishes no status)."""
+import threading
 import time
 import unittest
 
@@ -81,13 +82,27 @@ class GripperDriverTest(unittest.TestCase):
 
     def test_3_dropped_connection(self):
         g = self.gripper
-        self.assertTrue(rospy.ServiceProxy(EMU + '/drop_connection', SetBool)(True).success)
-        time.sleep(1.0)                    # the driver's 50 Hz poll meets the reset and the driver exits
+        reset = rospy.get_param('~drop', 'rst') == 'rst'
+        self.assertTrue(rospy.ServiceProxy(EMU + '/drop_connection', SetBool)(reset).success)
+        time.sleep(1.0)
+        if reset:
+            # The driver's 50 Hz poll meets the reset and the driver exits: the next call cannot connect.
+            with self.assertRaises(GripperError) as caught:
+                g.open(100.0)
+            self.assertIn('wsg_50_driver', str(caught.exception))
+            self.assertIn('/wsg_50_driver/move', g.health())
+            return
+        # An orderly close: the driver spins in its read loop for ever; a call never returns. health() says so
+        # once the call outlives its motion (110 mm at 100 mm/s) plus call_margin, and the next call is refused.
+        caller = threading.Thread(target=lambda: self.assertRaises(GripperError, g.open, 100.0), daemon=True)
+        caller.start()
+        time.sleep(0.5)
+        self.assertEqual(g.health(), '')
+        time.sleep(110.0 / 100.0 + g.call_margin)
+        self.assertIn('has not returned', g.health())
         with self.assertRaises(GripperError) as caught:
-            g.open(100.0)
-        self.assertIn('wsg_50_driver', str(caught.exception))
-        self.assertNotEqual(g.health(), '')
-        self.assertIn('/wsg_50_driver/move', g.health())
+            g.release(100.0)
+        self.assertIn('still busy', str(caught.exception))
 
 
 if __name__ == '__main__':
