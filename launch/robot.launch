@@ -21,6 +21,8 @@
   <arg name="wsg_com_mode" default="polling" doc="polling (services move/grasp/release, what the server calls) | script | auto_update"/>
   <arg name="wsg_rate" default="50" doc="Hz, status polling"/>
   <arg name="wsg_grasping_force" default="0" doc="N, force limit set at start; 0 = leave it (the server sets its force before every grasp)"/>
+  <arg name="wsg_status" default="true"
+       doc="the driver publishes status (the server judges grasps by width and force); false for nalt's unpatched driver built with GCC >= 12, which publishes none in polling mode (tactile_sim/README.md): the server then goes by the calls' answers"/>
   <!-- Azure Kinect: microsoft/Azure_Kinect_ROS_Driver (source, with the Azure Kinect Sensor SDK) -->
   <arg name="kinect" default="true" doc="start azure_kinect_ros_driver's driver.launch in namespace k4a (/k4a/points2)"/>
   <arg name="kinect_fps" default="5" doc="5 | 15 | 30"/>
@@ -126,6 +128,8 @@
     <arg name="object_size" value="$(arg object_size)"/>
     <arg name="server" value="$(arg server)"/>
   </include>
+
+  <param name="/regrasp_server/gripper_status" value="$(arg wsg_status)"/>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find tactile_regrasp)/config/regrasp.rviz"/>
 </launch>
