@@ -20,6 +20,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/fake_kinect.test)
   add_rostest(test/fake_wsg.test)
   add_rostest(test/fake_wsg.test ARGS silent:=true)
+  add_rostest(test/fake_wsg.test ARGS nalt:=true)
   add_rostest(test/fake_ur.test)
   # The real wsg_50_driver (nalt/wsg50-ros-pkg, source only) against the WSG50 emulator, when it is in the workspace
   # or an underlay (package.xml test_depend orders it first).

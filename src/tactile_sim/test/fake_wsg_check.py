@@ -234,6 +234,43 @@ class PollingSilenceTest(FakeWsgBase):
         self.assertGreater(len(after), 0)
 
 
+class NaltModeTest(unittest.TestCase):
+    """`~nalt_codes` and `~publish_status` false (fake_wsg.test nalt:=true): the answers of nalt's real driver as
+    measured on the WSG50 emulator (tactile_sim/README.md): error 0 or 255, nothing published."""
+
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node('fake_wsg_check')
+        cls.published = []
+        rospy.Subscriber(NS + 'status', Status, lambda msg: cls.published.append(msg))
+        rospy.Subscriber('/joint_states', JointState, lambda msg: cls.published.append(msg))
+        cls.object_pub = rospy.Publisher(OBJECT_TOPIC, Float32, queue_size=1, latch=True)
+        for name in ('move', 'grasp', 'inject_failure'):
+            rospy.wait_for_service(NS + name, timeout=20.0)
+        cls.move = rospy.ServiceProxy(NS + 'move', Move)
+        cls.grasp = rospy.ServiceProxy(NS + 'grasp', Move)
+        cls.inject_failure = rospy.ServiceProxy(NS + 'inject_failure', Trigger)
+
+    def set_object(self, width):
+        self.object_pub.publish(Float32(float('nan') if width is None else width))
+        time.sleep(0.3)
+
+    def test_answers_and_silence(self):
+        self.set_object(None)
+        self.assertEqual(self.grasp(0.0, 200.0).error, 255)      # no part found
+        self.assertEqual(self.move(80.0, 200.0).error, 0)
+        self.set_object(30.0)
+        self.assertEqual(self.move(10.0, 200.0).error, 255)      # blocked by the part
+        self.assertEqual(self.move(80.0, 200.0).error, 0)
+        self.assertEqual(self.grasp(0.0, 200.0).error, 0)        # holds it
+        self.inject_failure()
+        self.assertEqual(self.move(80.0, 200.0).error, 255)      # a refused command: 255, not a failed call
+        self.assertRaises(rospy.ServiceException, self.move, 120.0, 100.0)
+        time.sleep(0.5)
+        self.assertEqual(self.published, [])
+
+
 if __name__ == '__main__':
-    silent = rospy.myargv()[1:2] == ['silent']
-    rostest.rosrun('tactile_sim', 'fake_wsg', PollingSilenceTest if silent else FakeWsgTest)
+    mode = rospy.myargv()[1:2]
+    test = {'silent': PollingSilenceTest, 'nalt': NaltModeTest}.get(mode[0] if mode else '', FakeWsgTest)
+    rostest.rosrun('tactile_sim', 'fake_wsg', test)

@@ -39,6 +39,12 @@ Parameters (private, read at start; a bad value stops the node with a message na
 - `default_force` (float, N, default 40, range [5, 80]): grasping force until `~set_force`.
 - `status_during_motion` (bool, default true): publish the topics while a motion call blocks. The real driver in
   polling mode (one ROS thread, a timer) publishes nothing until the call returns: false behaves like it.
+- `nalt_codes` (bool, default false): answer as nalt's real driver does (measured on tactile_sim's WSG50 emulator,
+  README.md): a move/grasp/release/incremental move that does not end E_SUCCESS answers error 255 (stopped,
+  blocked, an injected failure; a grasp that found no part too: the gripper answers E_CMD_FAILED), instead of
+  the code; only an out-of-range request still fails the call.
+- `publish_status` (bool, default true): false publishes nothing at all (no `~status`, `~moving`,
+  `/joint_states`), as nalt's driver built with GCC >= 12 in polling mode.
 
 Threading: rospy serves every service call in its own thread and the publishing loop runs in the main
 thread; one lock guards the model, another serialises motion calls.
@@ -73,6 +79,8 @@ class FakeWsg50Node(object):
         self.status_during_motion = rospy.get_param('~status_during_motion', True)
         if not isinstance(self.status_during_motion, bool):
             raise ValueError('parameter ~status_during_motion = %r is not a bool' % (self.status_during_motion,))
+        self.nalt_codes = self._bool_param('nalt_codes', False)
+        self.publish_status = self._bool_param('publish_status', True)
         self._in_call = False
         self._lock = threading.Lock()
         self._motion_lock = threading.Lock()
@@ -98,6 +106,13 @@ class FakeWsg50Node(object):
         ]
         rospy.loginfo('Fake WSG50 ready: width %.1f mm, force %.1f N, publishing at %.1f Hz on %s',
                       initial_width, default_force, self.rate, rospy.resolve_name('~status'))
+
+    @staticmethod
+    def _bool_param(name, default):
+        value = rospy.get_param('~' + name, default)
+        if not isinstance(value, bool):
+            raise ValueError('parameter ~%s = %r is not a bool' % (name, value))
+        return value
 
     @staticmethod
     def _param(name, default, valid, range_text):
@@ -148,11 +163,20 @@ class FakeWsg50Node(object):
 
     # ---- service handlers --------------------------------------------------------------------------
 
+    def _answer(self, cmd):
+        """The response's error for a finished command: its code, or nalt's 0 / 255."""
+        if not self.nalt_codes:
+            return cmd.code
+        with self._lock:
+            empty = cmd.kind == 'grasp' and cmd.code == wsg50.E_SUCCESS and not self._model.holding
+        return 255 if cmd.code != wsg50.E_SUCCESS or empty else 0
+
     def _motion_call(self, name, width, speed):
         args = '%.2f mm, %.2f mm/s' % (width, speed)
         cmd = self._run(name, lambda model: getattr(model, name)(width, speed))
-        self._reject_if_failed(name, args, cmd, (wsg50.E_RANGE, wsg50.E_CMD_FAILED))
-        return MoveResponse(error=cmd.code)
+        rejected = (wsg50.E_RANGE,) if self.nalt_codes else (wsg50.E_RANGE, wsg50.E_CMD_FAILED)
+        self._reject_if_failed(name, args, cmd, rejected)
+        return MoveResponse(error=self._answer(cmd))
 
     def _on_homing(self, _req):
         cmd = self._run('homing', lambda model: model.homing())
@@ -163,7 +187,7 @@ class FakeWsg50Node(object):
         args = '%r, %.2f mm' % (req.direction, req.increment)
         cmd = self._run('move_incrementally', lambda model: model.move_incrementally(req.direction, req.increment))
         self._reject_if_failed('move_incrementally', args, cmd, (wsg50.E_RANGE, wsg50.E_CMD_FAILED))
-        return IncrResponse(error=cmd.code)
+        return IncrResponse(error=self._answer(cmd))
 
     def _on_stop(self, _req):
         with self._lock:
@@ -212,7 +236,7 @@ class FakeWsg50Node(object):
         """Advance the model and publish status, moving and joint states once."""
         with self._lock:
             self._advance()
-            if self._in_call and not self.status_during_motion:
+            if (self._in_call and not self.status_during_motion) or not self.publish_status:
                 return
             m = self._model
             status = Status(status=m.status, width=m.width, speed=m.speed, acc=m.acc, force=m.force,
