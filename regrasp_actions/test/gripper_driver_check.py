@@ -86,7 +86,9 @@ class GripperDriverTest(unittest.TestCase):
         self.assertTrue(rospy.ServiceProxy(EMU + '/drop_connection', SetBool)(reset).success)
         time.sleep(1.0)
         if reset:
-            # The driver's 50 Hz poll meets the reset and the driver exits: the next call cannot connect.
+            # The driver's 50 Hz poll meets the reset and the driver exits: health() sees it without a call
+            # (its service stops answering), and the next call cannot connect.
+            self.assertIn('does not answer', g.health())
             with self.assertRaises(GripperError) as caught:
                 g.open(100.0)
             self.assertIn('wsg_50_driver', str(caught.exception))

@@ -23,7 +23,7 @@ aborted, a refused command; the GCL code only goes to its stderr), a width outsi
 any), not raised. Built with GCC >= 12 it publishes no `status` at all in polling mode (its getStateValues
 returns the address of a local array, which GCC turns into NULL, and the timer then skips the publication):
 ``use_status=False`` (server parameter ``gripper_status``) runs without the topic: liveness from the calls
-only, a grasp held when the driver answered 0 (the gripper found a part), holding until the next move/release.
+and, between them, from whether its service still accepts connections (every PROBE_PERIOD s), a grasp held when the driver answered 0 (the gripper found a part), holding until the next move/release.
 """
 import threading
 import time
@@ -46,6 +46,7 @@ ERROR_NAMES = dict(enumerate(_GCL))
 ERROR_NAMES[255] = ('refused or failed: wsg_50_driver answers 255 for any gripper status but E_SUCCESS (no part '
                     'found, axis blocked, aborted, ...); the gripper\'s code is in the driver\'s log')
 REFUSED = 255
+PROBE_PERIOD = 0.5  # s between probes of the driver's service when it publishes no status
 HOLD_SETTLE = 0.5  # s the status may take after `grasp` returns to show the part held
 
 
@@ -66,6 +67,7 @@ class Wsg50Gripper(object):
         self.call_margin = call_margin
         self.use_status = use_status
         self._held = False           # without status: the last grasp answered 0 and nothing opened since
+        self._probed = None          # without status: (time, health text) of the last probe of the driver
         self._cond = threading.Condition()
         self._status = None
         self._status_count = 0
@@ -101,13 +103,26 @@ class Wsg50Gripper(object):
                         'wsg_50_driver hung?' % (name, now - start, limit))
             return ''
         if not self.use_status:
-            return ''
+            return self._probe(now)
         if since is None:
             return 'no gripper status on %s yet' % self.status_topic
         if now - since > self.status_timeout:
             return ('no gripper status on %s for %.2f s (limit %.2f s): is wsg_50_driver running (status at '
                     '>= 5 Hz: its `rate`)?' % (self.status_topic, now - since, self.status_timeout))
         return ''
+
+    def _probe(self, now):
+        """Without status: every PROBE_PERIOD s, whether the driver's stop service still accepts a connection
+        (the real driver exits when its gripper connection is reset, without unregistering its services)."""
+        if self._probed is not None and now - self._probed[0] < PROBE_PERIOD:
+            return self._probed[1]
+        try:
+            rospy.wait_for_service(self.names['stop'], timeout=self.service_timeout)
+            text = ''
+        except rospy.ROSException as error:
+            text = '%s does not answer (is wsg_50_driver running?): %s' % (self.names['stop'], error)
+        self._probed = (rospy.get_time(), text)
+        return text
 
     def _limit(self, args):
         """s a call may take: the longest motion at its speed (Move: width, speed) plus the margin."""
@@ -158,6 +173,8 @@ class Wsg50Gripper(object):
                 if self._status_time is not None:
                     self._status_time = max(self._status_time, rospy.get_time())
             self._call_lock.release()
+        if not self.use_status:
+            self._set_broken('')     # the driver answered: whatever broke before is over (a respawned driver)
         code = getattr(response, 'error', 0)
         if code not in accept:
             raise GripperError('%s%s answered error %d (%s)' % (self.names[name], _args(args), code,
