@@ -23,7 +23,8 @@ aborted, a refused command; the GCL code only goes to its stderr), a width outsi
 any), not raised. Built with GCC >= 12 it publishes no `status` at all in polling mode (its getStateValues
 returns the address of a local array, which GCC turns into NULL, and the timer then skips the publication):
 ``use_status=False`` (server parameter ``gripper_status``) runs without the topic: liveness from the calls
-and, between them, from whether its service still accepts connections (every PROBE_PERIOD s), a grasp held when the driver answered 0 (the gripper found a part), holding until the next move/release.
+and, between them, from whether its service still accepts connections (every PROBE_PERIOD s); a grasp holds
+when the driver answered 0 (the gripper found a part), until the next move/release.
 """
 import threading
 import time
