@@ -136,6 +136,20 @@ class WsgDriverTest(unittest.TestCase):
         self.srv['ack']()
         self.assertEqual(self.srv['move'](70.0, 100.0).error, 0)
 
+    def test_3b_late_answer(self):
+        # The driver waits for a late reply (up to its 60 s socket timeout, then it exits): the call blocks.
+        late = rospy.ServiceProxy(EMU + '/answer_late', Conf)
+        self.assertEqual(late(1.0).error, 0)
+        _, took = self.timed('set_force', 30.0)
+        self.assertGreater(took, 0.95)
+        self.assertLess(took, 1.5)
+        self.assertEqual(self.srv['move'](110.0, 200.0).error, 0)
+        self.assertEqual(late(0.5).error, 0)
+        _, took = self.timed('move', 50.0, 100.0)     # 0.62 s of motion, then the result 0.5 s late
+        self.assertGreater(took, 1.05)
+        self.assertLess(took, 1.6)
+        self.assertEqual(late(-1.0).error, 1)         # refused
+
     def test_4_dropped_connection(self):
         # An RST (cut cable, gripper reboot): the driver's next recv fails and it exits (quit()); its services go.
         self.assertTrue(self.drop(True).success)
