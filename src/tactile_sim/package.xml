@@ -28,4 +28,5 @@
   <test_depend>rosunit</test_depend>
   <test_depend>rostest</test_depend>
   <test_depend>actionlib_msgs</test_depend>
+  <test_depend>wsg_50_driver</test_depend>
 </package>
