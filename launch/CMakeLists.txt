@@ -21,6 +21,17 @@ if(CATKIN_ENABLE_TESTING)
   # The whole loop in the simulated lab: object measured, regrasp until the grasp holds, near the hidden centre of
   # gravity.
   add_rostest(test/sim_regrasp.test)
+  # The same with the real wsg_50_driver (nalt/wsg50-ros-pkg, source only) on tactile_sim's WSG50 emulator, when it
+  # is in the workspace (scripts/vendor_workspace builds one that has it).
+  find_package(wsg_50_driver QUIET)
+  if(wsg_50_driver_FOUND)
+    add_rostest(test/sim_regrasp.test ARGS wsg:=driver)
+    # Its connection to the gripper dropped while the object is up: the goal aborts, the object ends on the table.
+    add_rostest(test/sim_wsg_drop.test ARGS drop:=rst)
+    add_rostest(test/sim_wsg_drop.test ARGS drop:=fin)
+  else()
+    message(STATUS "${PROJECT_NAME}: wsg_50_driver not found; test/sim_regrasp.test wsg:=driver is skipped")
+  endif()
   # Issue 12: each fault in each phase of an attempt (the driver killed, the stream stopped, a cancel), then a
   # fresh goal.
   foreach(_fault cancel gripper arm tactile)

@@ -33,4 +33,5 @@
   <test_depend>std_srvs</test_depend>
   <test_depend>trajectory_msgs</test_depend>
   <test_depend>wsg_50_common</test_depend>
+  <test_depend>wsg_50_driver</test_depend>
 </package>

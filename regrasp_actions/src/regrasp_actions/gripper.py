@@ -23,8 +23,11 @@ aborted, a refused command; the GCL code only goes to its stderr), a width outsi
 any), not raised. Built with GCC >= 12 it publishes no `status` at all in polling mode (its getStateValues
 returns the address of a local array, which GCC turns into NULL, and the timer then skips the publication):
 ``use_status=False`` (server parameter ``gripper_status``) runs without the topic: liveness from the calls
-and, between them, from whether its service still accepts connections (every PROBE_PERIOD s); a grasp holds
-when the driver answered 0 (the gripper found a part), until the next move/release.
+and, between them, every PROBE_PERIOD s, from whether its service still accepts connections and, once a grasp
+force is set, from a `set_force` call with that same force (in a thread of its own): a driver whose gripper
+connection was closed (FIN) hangs in its read loop with its services still registered, and only a call that
+does not return within ``call_margin`` tells. A grasp holds when the driver answered 0 (the gripper found a
+part), until the next move/release.
 """
 import threading
 import time
@@ -69,6 +72,8 @@ class Wsg50Gripper(object):
         self.use_status = use_status
         self._held = False           # without status: the last grasp answered 0 and nothing opened since
         self._probed = None          # without status: (time, health text) of the last probe of the driver
+        self._force = None           # the grasp force last set (N): what a probe sets again
+        self._probe_call = None      # without status: the thread of the set_force probe in flight
         self._cond = threading.Condition()
         self._status = None
         self._status_count = 0
@@ -123,7 +128,17 @@ class Wsg50Gripper(object):
         except rospy.ROSException as error:
             text = '%s does not answer (is wsg_50_driver running?): %s' % (self.names['stop'], error)
         self._probed = (rospy.get_time(), text)
+        if not text and self._force is not None and (self._probe_call is None or not self._probe_call.is_alive()):
+            # A hung call shows as busy past its limit in health(); a failed one breaks the state (_call).
+            self._probe_call = threading.Thread(target=self._probe_set_force, name='wsg_probe', daemon=True)
+            self._probe_call.start()
         return text
+
+    def _probe_set_force(self):
+        try:
+            self._call('set_force', float(self._force), wait=False)
+        except GripperError as error:
+            rospy.logdebug('wsg probe: %s', error)
 
     def _limit(self, args):
         """s a call may take: the longest motion at its speed (Move: width, speed) plus the margin."""
@@ -148,7 +163,9 @@ class Wsg50Gripper(object):
         with self._cond:
             busy = self._busy
         wait = max(0.0, busy[2] - (rospy.get_time() - busy[1])) if busy is not None else 0.0
-        if not self._call_lock.acquire(timeout=wait + self.service_timeout):
+        if not kwargs.get('wait', True):   # a probe never queues behind a real call
+            wait = -self.service_timeout
+        if not self._call_lock.acquire(timeout=max(0.0, wait + self.service_timeout)):
             raise GripperError('%s%s not sent: the gripper is still busy with %s' % (
                 service, _args(args), busy[0] if busy else 'another call'))
         try:
@@ -206,6 +223,7 @@ class Wsg50Gripper(object):
     def grasp(self, force):
         self._held = False
         self._call('set_force', float(force))
+        self._force = float(force)
         code = self._call('grasp', float(self.grasp_width), float(self.grasp_speed), accept=(0, REFUSED)).error
         answer = 'grasp answered %d%s' % (code, ' (no part found, or refused: see the driver\'s log)'
                                           if code == REFUSED else '')
