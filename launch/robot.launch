@@ -21,8 +21,8 @@
   <arg name="wsg_com_mode" default="polling" doc="polling (services move/grasp/release, what the server calls) | script | auto_update"/>
   <arg name="wsg_rate" default="50" doc="Hz, status polling"/>
   <arg name="wsg_grasping_force" default="0" doc="N, force limit set at start; 0 = leave it (the server sets its force before every grasp)"/>
-  <arg name="wsg_status" default="true"
-       doc="the driver publishes status (the server judges grasps by width and force); false for nalt's unpatched driver built with GCC >= 12, which publishes none in polling mode (tactile_sim/README.md): the server then goes by the calls' answers"/>
+  <arg name="wsg_status" default="false"
+       doc="true: the driver publishes status (the server judges grasps by width and force, liveness from the topic); false (default): nalt's driver as released, which publishes none in polling mode whatever the GCC since 5 (Ubuntu 20.04's 9 too; tactile_sim/README.md): the server goes by the calls' answers and probes the driver between them. Set true only for a driver patched to publish status"/>
   <!-- Azure Kinect: microsoft/Azure_Kinect_ROS_Driver (source, with the Azure Kinect Sensor SDK) -->
   <arg name="kinect" default="true" doc="start azure_kinect_ros_driver's driver.launch in namespace k4a (/k4a/points2)"/>
   <arg name="kinect_fps" default="5" doc="5 | 15 | 30"/>

@@ -88,7 +88,7 @@
     <arg name="server_overrides" value="$(arg server_overrides)"/>
   </include>
 
-  <!-- nalt's driver built with GCC >= 12 publishes no status in polling mode (tactile_sim/README.md) -->
+  <!-- nalt's driver built with GCC >= 5 publishes no status in polling mode (tactile_sim/README.md) -->
   <param if="$(eval wsg == 'driver')" name="/regrasp_server/gripper_status" value="false"/>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find tactile_regrasp)/config/regrasp.rviz"/>

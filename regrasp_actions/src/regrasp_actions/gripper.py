@@ -20,7 +20,7 @@ The real wsg_50_driver (tested against tactile_sim's WSG50 emulator, tactile_sim
 its Move/Incr `error` is 0 or 255 (its own -1 for any GCL status but E_SUCCESS: no part found, axis blocked,
 aborted, a refused command; the GCL code only goes to its stderr), a width outside [0, 110] makes the call fail
 (no code); an empty grasp answers 255. So a grasp answering 255 is judged "not holding" (with the status, if
-any), not raised. Built with GCC >= 12 it publishes no `status` at all in polling mode (its getStateValues
+any), not raised. Built with GCC >= 5 it publishes no `status` at all in polling mode (its getStateValues
 returns the address of a local array, which GCC turns into NULL, and the timer then skips the publication):
 ``use_status=False`` (server parameter ``gripper_status``) runs without the topic: liveness from the calls
 and, between them, every PROBE_PERIOD s, from whether its service still accepts connections and, once a grasp

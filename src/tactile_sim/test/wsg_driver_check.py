@@ -2,7 +2,7 @@
 """rostest: the real wsg_50_driver over tactile_sim's WSG50 emulator (test/wsg_driver.test).
 
 What it pins down is how the real driver behaves (tactile_sim/README.md, "WSG50 emulator"): motion services block
-for the motion, error 0 / 255 only, a width out of range fails the call, no status in polling mode (GCC >= 12),
+for the motion, error 0 / 255 only, a width out of range fails the call, no status in polling mode (GCC >= 5),
 an RST ends the driver.
 """
 import math
@@ -114,7 +114,7 @@ class WsgDriverTest(unittest.TestCase):
         self.assertGreater(took, 0.1)
 
     def test_2_status_topic(self):
-        # nalt's getStateValues returns a local array's address; GCC >= 12 makes that NULL, so the polling
+        # nalt's getStateValues returns a local array's address; GCC >= 5 makes that NULL, so the polling
         # timer returns before publishing: no status, no joint states, ever.
         count = self.status_count
         time.sleep(2.0)

@@ -44,7 +44,7 @@ Parameters (private, read at start; a bad value stops the node with a message na
   blocked, an injected failure; a grasp that found no part too: the gripper answers E_CMD_FAILED), instead of
   the code; only an out-of-range request still fails the call.
 - `publish_status` (bool, default true): false publishes nothing at all (no `~status`, `~moving`,
-  `/joint_states`), as nalt's driver built with GCC >= 12 in polling mode.
+  `/joint_states`), as nalt's driver built with GCC >= 5 in polling mode.
 
 Threading: rospy serves every service call in its own thread and the publishing loop runs in the main
 thread; one lock guards the model, another serialises motion calls.
