@@ -219,15 +219,11 @@ class FakeWsg50Node(object):
     # ---- topics ------------------------------------------------------------------------------------
 
     def _on_object(self, msg):
-        value = msg.data
-        if math.isnan(value):
-            width = None
-        elif math.isinf(value) or value < 0.0:
-            rospy.logwarn_throttle(5.0, 'Ignoring object width %r mm on %s: expected a width >= 0 or NaN'
-                                   % (value, OBJECT_TOPIC))
+        try:
+            width = wsg50.object_width(msg.data)
+        except ValueError as error:
+            rospy.logwarn_throttle(5.0, 'Ignoring the %s on %s' % (error, OBJECT_TOPIC))
             return
-        else:
-            width = float(value)
         with self._lock:
             self._advance()
             self._object_width = width

@@ -79,6 +79,18 @@ ERROR_TEXT = {
     E_RANGE: 'value out of range',
 }
 
+
+def object_width(value):
+    """Object width (mm) from a /tactile_sim/object_between_fingers value: None for NaN (nothing between the
+    fingers); ValueError for a negative or infinite one."""
+    value = float(value)
+    if math.isnan(value):
+        return None
+    if math.isinf(value) or value < 0.0:
+        raise ValueError('object width %r mm: expected a width >= 0 or NaN' % value)
+    return value
+
+
 # Grasping states, in the gripper's words.
 IDLE = 'Idle'
 GRASPING = 'Grasping'

@@ -110,15 +110,11 @@ class Wsg50EmulatorNode(object):
         return SetBoolResponse(success=True, message='connection dropped (%s)' % ('RST' if req.data else 'FIN'))
 
     def _on_object(self, msg):
-        value = msg.data
-        if math.isnan(value):
-            width = None
-        elif math.isinf(value) or value < 0.0:
-            rospy.logwarn_throttle(5.0, 'Ignoring object width %r mm on %s: expected a width >= 0 or NaN'
-                                   % (value, OBJECT_TOPIC))
+        try:
+            width = wsg50.object_width(msg.data)
+        except ValueError as error:
+            rospy.logwarn_throttle(5.0, 'Ignoring the %s on %s' % (error, OBJECT_TOPIC))
             return
-        else:
-            width = float(value)
         self._object_width = width
 
     def publish(self):

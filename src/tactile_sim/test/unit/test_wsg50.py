@@ -339,5 +339,16 @@ class StopHomingIncrementTest(unittest.TestCase):
         self.assertEqual(g.width, 110.0)
 
 
+class ObjectWidthTest(unittest.TestCase):
+
+    def test_nan_is_nothing_and_bad_values_are_refused(self):
+        self.assertIsNone(wsg50.object_width(float('nan')))
+        self.assertEqual(wsg50.object_width(0.0), 0.0)
+        self.assertEqual(wsg50.object_width(30), 30.0)
+        for bad in (-0.1, float('inf'), float('-inf')):
+            with self.assertRaises(ValueError):
+                wsg50.object_width(bad)
+
+
 if __name__ == '__main__':
     unittest.main()
