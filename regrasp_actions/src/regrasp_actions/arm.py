@@ -240,7 +240,7 @@ class UR5eArm(object):
         if timing.scaled:
             rospy.loginfo_throttle(
                 1.0, 'regrasp: motion slowed to the arm\'s limits, %.2f s -> %.2f s (%s; peak %s %.2f -> %.2f rad/s); '
-                'a slower speed parameter or a path further from singularities avoids it'
+                'lower speed or acceleration parameters, or a path further from singularities, avoid it'
                 % (timing.nominal_duration, timing.duration, timing.reason, timing.peak_before[0],
                    timing.peak_before[1], timing.peak_after[1]))
         return timing.times, timing.velocities
