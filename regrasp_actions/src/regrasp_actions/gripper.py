@@ -163,9 +163,9 @@ class Wsg50Gripper(object):
         with self._cond:
             busy = self._busy
         wait = max(0.0, busy[2] - (rospy.get_time() - busy[1])) if busy is not None else 0.0
-        if not kwargs.get('wait', True):   # a probe never queues behind a real call
-            wait = -self.service_timeout
-        if not self._call_lock.acquire(timeout=max(0.0, wait + self.service_timeout)):
+        # A probe (wait=False) never queues behind a real call.
+        timeout = wait + self.service_timeout if kwargs.get('wait', True) else 0.0
+        if not self._call_lock.acquire(timeout=timeout):
             raise GripperError('%s%s not sent: the gripper is still busy with %s' % (
                 service, _args(args), busy[0] if busy else 'another call'))
         try:

@@ -280,7 +280,7 @@ def limit_timing(path, times, limits, tcp_points=None, max_iterations=60):
         x = _forward_backward(caps, u_max)
         if np.any(x[1:-1] <= 0.0):
             break
-        t = _times_from_speeds(x, q)
+        t = _times_from_speeds(x)
         v = velocities_from_times(q, t)
         remaining = violations(q, t, v, limits, tcp_points)
         if not remaining:
@@ -347,7 +347,7 @@ def _forward_backward(caps, u_max):
     return x
 
 
-def _times_from_speeds(x, q):
+def _times_from_speeds(x):
     root = np.sqrt(np.maximum(x, 0.0))
     h = 2.0 / (root[:-1] + root[1:])
     return np.concatenate([[0.0], np.cumsum(h)])

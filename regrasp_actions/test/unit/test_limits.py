@@ -61,14 +61,13 @@ class SplinePeaksTest(unittest.TestCase):
         for k in range(11):
             h = t[k + 1] - t[k]
             s = np.linspace(0.0, 1.0, 2001)[:, None]
-            d, v0, v1 = q[k + 1] - q[k], v[k], v[k + 1]
+            v0, v1 = v[k], v[k + 1]
             pos = ((2 * s ** 3 - 3 * s ** 2 + 1) * q[k] + (s ** 3 - 2 * s ** 2 + s) * h * v0
                    + (-2 * s ** 3 + 3 * s ** 2) * q[k + 1] + (s ** 3 - s ** 2) * h * v1)
             vel = np.gradient(pos, s[:, 0] * h, axis=0, edge_order=2)
             acc = np.gradient(vel, s[:, 0] * h, axis=0, edge_order=2)
             np.testing.assert_allclose(peak_v[k], np.max(np.abs(vel), axis=0), rtol=2e-3, atol=1e-6)
             np.testing.assert_allclose(peak_a[k], np.max(np.abs(acc), axis=0), rtol=2e-2, atol=1e-3)
-            del d
 
 
 class SingularityTest(Checks):
