@@ -15,6 +15,10 @@
   <arg name="cog_offset" default="0.04" doc="m from the geometric centre along +axis (hidden from the stack)"/>
   <arg name="friction" default="0.9"/>
   <arg name="table_height" default="0.0" doc="m, table top in base_link"/>
+  <arg name="physics" default="gel"
+       doc="grasp physics: gel (dynamic stick-slip, load ramp) | pivot (quasi-static, the bar pivoting on the table)"/>
+  <arg name="stop_duration" default="0.5"
+       doc="s the fake UR takes to decelerate on a cancel (ur_robot_driver's stop_trajectory_duration)"/>
   <arg name="sensor" default="mini" doc="simulated GelSight: mini (320x240 at 25 fps) | r15 (640x480 at 30 fps)"/>
   <arg name="seed" default="0"/>
   <arg name="wsg" default="fake"
@@ -35,6 +39,7 @@
   <!-- The robot's stand-ins, on the real drivers' names. -->
   <node pkg="tactile_sim" type="fake_ur_driver" name="fake_ur_driver" output="screen">
     <param name="rate" value="125"/>
+    <param name="stop_duration" value="$(arg stop_duration)"/>
   </node>
   <node if="$(eval wsg == 'fake')" pkg="tactile_sim" type="fake_wsg_driver" name="wsg_50_driver" output="screen">
     <param name="rate" value="50"/>
@@ -63,6 +68,7 @@
   </group>
   <!-- Publishes the GelSight's images (/gelsight/image_raw) and its mount tool0 -> gelsight_optical_frame. -->
   <node pkg="tactile_sim" type="sim_world" name="sim_world" output="screen">
+    <param name="physics" value="$(arg physics)"/>
     <param name="sensor" value="$(arg sensor)"/>
     <param name="table_height" value="$(arg table_height)"/>
     <param name="tcp_length" value="0.15"/>

@@ -25,6 +25,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/regrasp_stable.test)
   add_rostest(test/regrasp_unstable.test)
   add_rostest(test/regrasp_faults.test)
+  add_rostest(test/arm_stop.test)
   # Wsg50Gripper through the real wsg_50_driver on tactile_sim's WSG50 emulator, when wsg_50_driver is available.
   find_package(wsg_50_driver QUIET)
   if(wsg_50_driver_FOUND)

@@ -7,14 +7,20 @@ Interface (what `regrasp_actions.episode` calls):
   or stale. ``last_pose()``: the last known one however old (None before the first joint states).
 - ``move_line(pose, speed)`` -> a motion along the straight Cartesian line to ``pose`` (TCP speed in m/s);
   its ``poll()`` is None while it runs, '' on arrival, or the error text. Raises ArmError when it cannot start.
-- ``stop()``: stop at once and hold.
+- ``stop()``: stop as soon as the arm's limits allow and hold.
 - ``missing()`` -> list of what is not ready yet (empty: ready), for the server's start-up check.
 
 `UR5eArm` drives Universal_Robots_ROS_Driver's `scaled_pos_joint_traj_controller` (control_msgs/
 FollowJointTrajectory) with the analytic UR5e IK of `regrasp_actions.ur5e_kinematics`. Every trajectory is
 brought within the arm's limits (`trajectory.limit_timing`: joint speeds and accelerations, the flange's and
 the TCP's speed, joint positions) before it is sent; one that cannot be is refused (ArmError naming the joint
-and the limit) and nothing moves. Threading: the
+and the limit) and nothing moves. ``stop()`` brakes: it replaces the trajectory by one point, where the arm
+comes to rest when it decelerates evenly from its current joint velocities v within ``stop_time`` (longer if
+a joint's acceleration limit needs it: T >= |v_i| / a_i), q + v T / 2 at T with zero velocity; the controller
+splines from its state to it (joint_trajectory_controller's trajectory replacement). A cancel instead makes
+the controller decelerate over its `stop_trajectory_duration` (0.5 s in ur_robot_driver), 5x longer;
+``stop_time`` 0 keeps that cancel, which is also the fallback when the joint velocities are unknown or stale
+or the brake cannot be sent. Threading: the
 joint-state and program-state callbacks run in rospy's threads and only replace whole values; the action
 client is used from the goal thread only (``stop`` included).
 """
@@ -109,7 +115,7 @@ class UR5eArm(object):
     def __init__(self, action='/scaled_pos_joint_traj_controller/follow_joint_trajectory',
                  joint_states='/joint_states', program_running='/ur_hardware_interface/robot_program_running',
                  kinematics=None, acceleration=0.25, line_step=0.002, max_joint_step=0.1, joint_speed=0.5,
-                 joint_states_timeout=0.5, max_samples=2000, limits=None, tcp_offset=0.15):
+                 joint_states_timeout=0.5, max_samples=2000, limits=None, tcp_offset=0.15, stop_time=0.1):
         self.action = rospy.resolve_name(action)
         self.kin = kinematics or Ur5eKinematics()
         self.acceleration = acceleration
@@ -120,9 +126,12 @@ class UR5eArm(object):
         self.max_samples = max_samples
         self.limits = limits or trajectory.JointLimits()
         self.tcp_offset = tcp_offset
+        self.stop_time = float(stop_time)
         self.last_timing = None
+        self.last_stop = None     # (how, duration s) of the last stop: ('brake' | 'cancel', T)
         self._lock = threading.Lock()
         self._positions = {}
+        self._velocities = {}
         self._stamp = None
         self.program_running = False
         self._program_seen = False
@@ -140,8 +149,15 @@ class UR5eArm(object):
         update = {n: p for n, p in zip(msg.name, msg.position) if n in JOINT_NAMES}
         if not update:
             return
+        speeds = {n: v for n, v in zip(msg.name, msg.velocity) if n in JOINT_NAMES} if len(msg.velocity) == len(
+            msg.name) else {}
         with self._lock:
             self._positions.update(update)
+            for name in update:
+                if name in speeds:
+                    self._velocities[name] = speeds[name]
+                else:
+                    self._velocities.pop(name, None)
             if len(self._positions) == 6:
                 self._stamp = rospy.get_time()
 
@@ -265,15 +281,63 @@ class UR5eArm(object):
         return self.motion
 
     def stop(self, timeout=0.5):
-        """Cancel the trajectory: the controller holds where the arm is. Waits (up to ``timeout`` s) for the
-        controller to confirm, so that the next command starts from rest."""
+        """Brake to rest (or cancel, see the module docstring) and hold. Waits (up to ``timeout`` s more than the
+        deceleration) for the controller to confirm, so that the next command starts from rest."""
         motion = self.motion
         if motion is None or motion.result is not None or motion.stopped:
             return
         motion.stopped = True
-        motion.handle.cancel()
+        brake = self._brake()
+        if brake is None:
+            motion.handle.cancel()
+            self.last_stop = ('cancel', None)
+            waiting, extra = motion.handle, 0.0
+        else:
+            waiting, extra = brake.handle, brake.duration
         if self.health():
             return   # a lost driver confirms nothing: do not wait for it
-        deadline = rospy.get_time() + timeout
-        while motion.handle.get_comm_state() != CommState.DONE and rospy.get_time() < deadline:
+        deadline = rospy.get_time() + extra + timeout
+        while waiting.get_comm_state() != CommState.DONE and rospy.get_time() < deadline:
             rospy.sleep(0.002)
+        if brake is not None and brake.handle.get_comm_state() == CommState.DONE and \
+                brake.handle.get_goal_status() in (GoalStatus.REJECTED, GoalStatus.RECALLED):
+            # A refused brake leaves the old trajectory running on the controller: cancel it after all.
+            rospy.logwarn('regrasp: the controller refused the braking trajectory; cancelling the motion instead')
+            motion.handle.cancel()
+            self.last_stop = ('cancel', None)
+
+    def brake_point(self, q, v):
+        """(positions, T): where joints at ``q`` moving at ``v`` come to rest decelerating evenly, and when: T =
+        max(stop_time, max_i |v_i| / a_i) (a_i the acceleration limits), q + v T / 2."""
+        q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+        needed = float(np.max(np.abs(v) / self.limits.acceleration))
+        duration = max(self.stop_time, needed)
+        return q + 0.5 * duration * v, duration
+
+    def _brake(self):
+        """Sends the braking trajectory; returns its motion (with ``duration``), or None to cancel instead."""
+        if self.stop_time <= 0.0:
+            return None
+        with self._lock:
+            stamp = self._stamp
+            q = [self._positions.get(n) for n in JOINT_NAMES]
+            v = [self._velocities.get(n) for n in JOINT_NAMES]
+        if stamp is None or None in v or rospy.get_time() - stamp > self.joint_states_timeout:
+            return None
+        if not any(v):
+            return None   # at rest already: the cancel holds it where it is
+        target, duration = self.brake_point(q, v)
+        msg = JointTrajectory()
+        msg.joint_names = list(JOINT_NAMES)
+        msg.points.append(JointTrajectoryPoint(positions=[float(x) for x in target], velocities=[0.0] * 6,
+                                               time_from_start=rospy.Duration.from_sec(duration)))
+        try:
+            handle = self.client.send_goal(FollowJointTrajectoryGoal(trajectory=msg))
+        except Exception as error:  # noqa: B902 - a failed brake falls back to the cancel
+            rospy.logwarn('regrasp: could not send the braking trajectory (%s); cancelling instead', error)
+            return None
+        brake = _TrajectoryMotion(self, handle, duration)
+        brake.duration = duration
+        self.motion = brake
+        self.last_stop = ('brake', duration)
+        return brake

@@ -144,6 +144,7 @@ def read_settings():
         gripper_namespace=_string('gripper_namespace', '/wsg_50_driver'),
         detector_reset_service=_string('detector_reset_service', 'rotation_detector/reset'),
         acceleration=_number('acceleration', 0.25, 0.0, 2.0, low_open=True),
+        stop_time=_number('stop_time', 0.1, 0.0, 2.0),
         gripper_speed=_number('gripper_speed', 100.0, 0.0, 420.0, low_open=True),
         grasp_speed=_number('grasp_speed', 50.0, 0.0, 420.0, low_open=True),
         grasp_width=_number('grasp_width', 0.0, 0.0, 110.0),
@@ -196,7 +197,7 @@ class RegraspServer(object):
         self.arm = UR5eArm(params['trajectory_action'], params['joint_states_topic'],
                            params['program_running_topic'], params['kinematics'], params['acceleration'],
                            joint_states_timeout=params['joint_states_timeout'], limits=params['limits'],
-                           tcp_offset=settings.tcp_offset)
+                           tcp_offset=settings.tcp_offset, stop_time=params['stop_time'])
         self.gripper = Wsg50Gripper(params['gripper_namespace'], params['gripper_speed'], params['grasp_speed'],
                                     params['grasp_width'], params['min_grasp_force'], params['min_part_width'],
                                     status_timeout=params['gripper_status_timeout'],

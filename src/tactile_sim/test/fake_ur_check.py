@@ -250,12 +250,35 @@ class FakeURTest(unittest.TestCase):
         state, result = self.run_goal(make_goal([(q, 0.5)]))
         self.assertEqual(state, GoalStatus.SUCCEEDED)
 
-    def test_cancel_stops_the_arm(self):
+    def test_cancel_decelerates_over_stop_duration_then_holds(self):
+        """As joint_trajectory_controller's hold: PREEMPTED at once, at rest after stop_duration (0.5 s), having
+        gone on by v T / 2 with a speed that only falls."""
         target = self.joints.positions() + 0.5
         self.start_moving(target, 5.0)
+        rospy.sleep(1.0)   # past the start of the spline: moving at a steady speed
+        with self.joints.lock:
+            before = self.joints.latest
+        self.joints.start_recording()
+        cancelled = rospy.get_time()
         self.client.cancel_goal()
         self.assertTrue(wait_for(lambda: self.client.get_state() == GoalStatus.PREEMPTED, 3.0),
                         'state %d, not PREEMPTED' % self.client.get_state())
+        self.assertLess(rospy.get_time() - cancelled, 0.3, 'the cancel was confirmed only after the stop')
+        self.assertTrue(self.joints.wait_at_rest(3.0), 'never came to rest')
+        recorded = self.joints.stop_recording()
+        moving = [msg for msg in recorded if np.any(msg.velocity)]
+        self.assertTrue(moving, 'stopped at once: no deceleration')
+        took = moving[-1].header.stamp.to_sec() - cancelled
+        self.assertGreater(took, 0.35, 'at rest %.2f s after the cancel, not after stop_duration 0.5 s' % took)
+        self.assertLess(took, 0.75, 'still moving %.2f s after the cancel (stop_duration 0.5 s)' % took)
+        speeds = [float(np.max(np.abs(msg.velocity))) for msg in moving]
+        self.assertTrue(all(b <= a + 1e-9 for a, b in zip(speeds, speeds[1:])), 'sped up while stopping')
+        by_name = dict(zip(before.name, before.velocity))
+        v = np.array([by_name[name] for name in NAMES])
+        travelled = self.joints.positions(recorded[-1]) - self.joints.positions(before)
+        # v T / 2 after the cancel, plus the steady motion between the last state before it and the cancel.
+        expected = v * (0.5 / 2 + (cancelled - before.header.stamp.to_sec()))
+        np.testing.assert_allclose(travelled, expected, atol=float(np.max(np.abs(v))) * 0.06 + 1e-4)
         stopped = self.assert_stopped()
         self.assertGreater(np.max(np.abs(stopped - target)), 0.1, 'the arm went on to the target')
 

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from tactile_sim.physics import GRAVITY, GelSpec, GraspPhysics, ObjectSpec
+from tactile_sim.physics import GRAVITY, GelSpec, ObjectSpec, make_physics
 from tactile_sim.renderer import PRESETS, Contact, Effects, GelSightRenderer, GelState, with_sensor
 
 ROTATION_THRESHOLD = math.radians(5.0)
@@ -79,14 +79,15 @@ class Scenario:
         return d
 
 
-def physics_for(scenario):
-    """The physics of a scenario; the contact patch follows the imprint drawn in the image."""
+def physics_for(scenario, model='gel'):
+    """The physics ``model`` (`tactile_sim.physics.MODELS`) of a scenario; the contact patch follows the imprint
+    drawn in the image."""
     cfg = scenario.sensor_config()
     gel = replace(scenario.gel)
     gel.pad_length = 2 * scenario.contact.half_length * cfg.mm_per_px / 1000.0
     gel.pad_height = 2 * scenario.contact.half_width * cfg.mm_per_px / 1000.0
     gel.line_contact = gel.pad_height
-    return GraspPhysics(scenario.obj, gel, scenario.offset, scenario.force)
+    return make_physics(model, scenario.obj, gel, scenario.offset, scenario.force)
 
 
 def simulate(scenario, render=True):

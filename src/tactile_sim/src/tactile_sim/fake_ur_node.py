@@ -12,7 +12,11 @@ Provides (absolute names, as the real driver):
   counts as now). A goal whose point velocities, or the velocities implied by its positions and times (from
   where the arm is), exceed `~joint_velocity_limits` is rejected (INVALID_GOAL, the error_string naming the
   joint and its limit) and the arm does not move: the real arm would protective-stop. Feedback every cycle;
-  SUCCESSFUL (0) at the end. Cancel holds the arm where it is and ends the goal PREEMPTED.
+  SUCCESSFUL (0) at the end. Cancel ends the goal PREEMPTED at once and brings the arm to rest as
+  joint_trajectory_controller's `setHoldPosition` does: a cubic from where it is, at its velocity v, to the
+  position p + v T / 2 with zero velocity at T = `~stop_duration` (its `stop_trajectory_duration`, 0.5 s in
+  ur_robot_driver's controllers.yaml), time-scaled as any trajectory; T = 0 stops at once. A new goal
+  during that deceleration takes over from the arm's state, as on the real controller.
   path/goal tolerances and goal_time_tolerance are accepted but never violated.
 - `/joint_states` (sensor_msgs/JointState) at `~rate`, alphabetical joint order as the real driver
   (elbow, shoulder_lift, shoulder_pan, wrist_1..3), positions, velocities, zero efforts.
@@ -36,6 +40,7 @@ Parameters (private):
   [0.0, -1.571, 1.571, -1.571, -1.571, 0.0]: tool0 pointing down at about (0.492, 0.133, 0.488) m in
   base_link, above a table in front of the robot).
 - `speed_scaling` (float, default 1.0, range (0, 1]): the speed slider; 0.5 takes twice as long.
+- `stop_duration` (float, s, default 0.5, range [0, 5]): the deceleration of a cancel (above).
 - `joint_velocity_limits` (list of 6 floats, rad/s, controller order, default pi each (the UR5e's 180 deg/s,
   ur_description's joint_limits.yaml), each in (0, 3.1416]): goals faster than these are rejected.
 - `program_running` (bool, default true): initial state of robot_program_running.
@@ -99,8 +104,10 @@ class FakeURDriver(object):
     """The ROS side of the fake driver; all state is guarded by the action server's (re-entrant) lock."""
 
     def __init__(self, rate, initial_positions, speed_scaling, program_running, kinematics,
-                 velocity_limits=ur5e.UR5E_MAX_JOINT_SPEED):
+                 velocity_limits=ur5e.UR5E_MAX_JOINT_SPEED, stop_duration=0.5):
         self.rate = rate
+        self.stop_duration = float(stop_duration)
+        self.braking = None   # (sampler, start) of a cancel's deceleration, or None
         self.velocity_limits = np.array(velocity_limits, dtype=float)
         self.speed_scaling = speed_scaling
         self.kinematics = kinematics
@@ -160,6 +167,7 @@ class FakeURDriver(object):
         now = rospy.Time.now()
         start = trajectory.header.stamp if trajectory.header.stamp > now else now
         sampler = ur5e.TrajectorySampler(self.positions, ordered, self.speed_scaling, self.velocities)
+        self.braking = None   # the new goal takes over from the arm's state
         abort_at = None
         if self.abort_next:
             self.abort_next = False
@@ -173,7 +181,7 @@ class FakeURDriver(object):
 
     def _on_cancel(self, handle):
         if self.active is not None and self.active.handle == handle:
-            self._hold()
+            self._brake()
             self.active = None
             handle.set_canceled(_result(ur5e.SUCCESSFUL, 'canceled; holding position'), 'canceled')
         else:
@@ -183,6 +191,18 @@ class FakeURDriver(object):
 
     def _hold(self):
         self.velocities = np.zeros(6)
+        self.braking = None
+
+    def _brake(self):
+        """A cancel: decelerate to rest in stop_duration (the controller's hold trajectory), or at once."""
+        if self.stop_duration <= 0.0 or not np.any(self.velocities):
+            self._hold()
+            return
+        v = self.velocities.copy()
+        stop = self.positions + 0.5 * self.stop_duration * v
+        sampler = ur5e.TrajectorySampler(self.positions, [(stop, np.zeros(6), self.stop_duration)],
+                                         self.speed_scaling, v)
+        self.braking = (sampler, rospy.Time.now())
 
     def _preempt_active(self, text):
         if self.active is not None:
@@ -197,6 +217,7 @@ class FakeURDriver(object):
             self.program_running = running
             if not running:
                 self._preempt_active('External Control stopped; the controller was stopped')
+                self._hold()
             if changed:
                 self.running_pub.publish(Bool(data=running))
         if changed:
@@ -227,6 +248,8 @@ class FakeURDriver(object):
             now = rospy.Time.now()
             if self.active is not None:
                 self._advance(now)
+            elif self.braking is not None:
+                self._decelerate(now)
             positions = self.positions.copy()
             velocities = self.velocities.copy()
         self._publish_state(now, positions, velocities)
@@ -253,6 +276,14 @@ class FakeURDriver(object):
             self._hold()
             self.active = None
             goal.handle.set_succeeded(_result(ur5e.SUCCESSFUL, ''), 'trajectory executed')
+
+    def _decelerate(self, now):
+        sampler, start = self.braking
+        elapsed = (now - start).to_sec()
+        self.positions, self.velocities = sampler.sample(elapsed)
+        if elapsed >= sampler.duration:
+            self.positions = sampler.final_positions.copy()
+            self._hold()
 
     def _publish_feedback(self, now, tau, positions, velocities):
         feedback = FollowJointTrajectoryFeedback()
@@ -328,20 +359,24 @@ def _read_parameters():
     for name, value in zip(ur5e.JOINT_NAMES, limits):
         if not (math.isfinite(value) and 0.0 < value <= 3.1416):
             raise ValueError('~joint_velocity_limits: %s is %r; it must be in (0, 3.1416] rad/s' % (name, value))
-    return rate, initial, scaling, running, kinematics, limits
+    stop_duration = rospy.get_param('~stop_duration', 0.5)
+    if isinstance(stop_duration, bool) or not isinstance(stop_duration, (int, float)) or \
+            not 0.0 <= stop_duration <= 5.0:
+        raise ValueError('~stop_duration must be a number in [0, 5] s, got %r' % (stop_duration,))
+    return rate, initial, scaling, running, kinematics, limits, float(stop_duration)
 
 
 def main(argv=None):
     rospy.init_node('fake_ur_driver', argv=argv)
     try:
-        rate, initial, scaling, running, kinematics, limits = _read_parameters()
+        rate, initial, scaling, running, kinematics, limits, stop_duration = _read_parameters()
     except ValueError as error:
         rospy.logfatal('fake_ur_driver: %s', error)
         return 1
-    driver = FakeURDriver(rate, initial, scaling, running, kinematics, limits)
+    driver = FakeURDriver(rate, initial, scaling, running, kinematics, limits, stop_duration)
     rospy.on_shutdown(driver.shutdown)
-    rospy.loginfo('fake_ur_driver: running at %.0f Hz, speed scaling %.2f, External Control %s',
-                  rate, scaling, 'running' if running else 'stopped')
+    rospy.loginfo('fake_ur_driver: running at %.0f Hz, speed scaling %.2f, a cancel decelerates over %.2f s, '
+                  'External Control %s', rate, scaling, stop_duration, 'running' if running else 'stopped')
     timer = rospy.Rate(rate)
     while not rospy.is_shutdown():
         driver.step()

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 GRAVITY = 9.81
 SHAPES = ('bar', 'box', 'cylinder')
+MODELS = ('gel', 'pivot')
+"""The physics models: 'gel' is `GraspPhysics` (this module), 'pivot' `tactile_sim.pivot.PivotPhysics`."""
 
 
 @dataclass
@@ -235,3 +237,13 @@ class GraspPhysics:
                 s.slip_angle = s.object_angle - s.gel_angle
             else:
                 s.gel_angle = s.object_angle - s.slip_angle
+
+
+def make_physics(model, obj, gel, offset, force, dt=0.001):
+    """The grasp physics ``model`` ('gel' or 'pivot', `MODELS`) for one grasp; ValueError for another name."""
+    if model == 'gel':
+        return GraspPhysics(obj, gel, offset, force, dt)
+    if model == 'pivot':
+        from tactile_sim.pivot import PivotPhysics
+        return PivotPhysics(obj, gel, offset, force, dt)
+    raise ValueError('physics model is %r; it must be one of %s' % (model, ', '.join(MODELS)))

@@ -21,7 +21,8 @@ Frames and conventions
 Holding: the gripper holds when its force is > 0 and its status says "Holding", or when its width
 stopped at the object's width (within 1 mm) with force > 0. Holding with the object between the fingers
 attaches it: the grasp offset (along the axis from the geometric centre) and the grasp height are
-recorded and a `GraspPhysics` starts with the gripper's force. No longer holding detaches it: it is put
+recorded and the grasp physics starts with the gripper's force: ``physics`` 'gel' (`tactile_sim.physics.
+GraspPhysics`, the default) or 'pivot' (`tactile_sim.pivot.PivotPhysics`). No longer holding detaches it: it is put
 back on the table below where it is (yaw kept, the turn about the finger axis undone). When the physics
 says the object dropped, it is put on the table at once; it attaches again only after a release.
 """
@@ -32,7 +33,7 @@ import numpy as np
 
 from tactile_sim.episode import Scenario, physics_for
 from tactile_sim.kinect import quaternion_to_matrix
-from tactile_sim.physics import GelSpec, ObjectSpec
+from tactile_sim.physics import MODELS, GelSpec, ObjectSpec
 from tactile_sim.renderer import PRESETS, Contact, Effects, GelSightRenderer, GelState
 
 HOLDING = 'Holding'
@@ -112,8 +113,11 @@ class World(object):
     """Object, gripper and GelSight. Drive it with `update(t, tool_pose, width, force, status)`."""
 
     def __init__(self, obj=None, x=0.0, y=0.0, yaw=0.0, table_height=0.0, tcp_length=0.15, sensor='mini',
-                 seed=0, gel=None, effects=None, gel_mount=None):
+                 seed=0, gel=None, effects=None, gel_mount=None, physics='gel'):
         self.obj = obj if obj is not None else ObjectSpec()
+        if physics not in MODELS:
+            raise ValueError('physics is %r; it must be one of %s' % (physics, ', '.join(MODELS)))
+        self.physics = physics
         self.obj.validate()
         for name, value in (('x', x), ('y', y), ('yaw', yaw), ('table_height', table_height),
                             ('tcp_length', tcp_length)):
@@ -225,7 +229,7 @@ class World(object):
         axis_sign = 1.0 if float(np.dot(finger_axis, gel_z)) >= 0.0 else -1.0
         scenario = Scenario(sensor=self.sensor, obj=self.obj, gel=self.gel, offset=offset,
                             force=float(np.clip(force, *FORCE_RANGE)), contact=contact, axis_sign=axis_sign)
-        physics = physics_for(scenario)
+        physics = physics_for(scenario, self.physics)
         self.grasp = _Grasp(physics=physics, contact=contact, offset=offset, height=height, start_time=self.time,
                             start_z=float(g[2]), grasp_point=g, centre=self.position.copy(),
                             rotation=self.rotation.copy(), finger_axis=finger_axis, axis_sign=axis_sign,

@@ -11,7 +11,8 @@ Parameters
   The defaults put the object's centre right below the default UR pose's grasp point (tool0 at about
   (0.4918, 0.1333, 0.4879) pointing down, so the grasp point is at (0.4918, 0.1333, 0.3379)); the fingers
   straddle it at its centre when the table is at z 0.3229 (``~table_height``), 4 cm off its centre of gravity.
-- Private: `sensor` ('mini' | 'r15', default 'mini'), `tcp_length` (m, 0.15, (0, 1]), `table_height`
+- Private: `physics` ('gel' | 'pivot', default 'gel': the grasp physics, `tactile_sim.physics.MODELS`; the
+  README gives each model's equations), `sensor` ('mini' | 'r15', default 'mini'), `tcp_length` (m, 0.15, (0, 1]), `table_height`
   (m, 0.0), `rate` (physics Hz, 200, (0, 2000]), `seed` (int, 0); the GelSight's mount on the tool:
   `gel_mount_xyz` (m, [0, -0.015, 0.15]) and `gel_mount_quaternion` ([x, y, z, w], [0, 0.7071068, 0.7071068,
   0]: z along tool0's +y, y along tool0's z), published as the static tf tool0 -> gelsight_optical_frame
@@ -54,7 +55,7 @@ from wsg_50_common.msg import Status
 
 from tactile_sim import ur5e
 from tactile_sim.dataset import image_message
-from tactile_sim.physics import ObjectSpec
+from tactile_sim.physics import MODELS, ObjectSpec
 from tactile_sim.renderer import PRESETS
 from tactile_sim.kinect import quaternion_to_matrix
 from tactile_sim.world import DEFAULT_GEL_QUATERNION, DEFAULT_GEL_XYZ, World, frame_copies
@@ -105,6 +106,10 @@ def read_params():
     if sensor not in PRESETS:
         raise ParamError('parameter %s is %r; it must be one of %s'
                          % (rospy.resolve_name('~sensor'), sensor, ', '.join(sorted(PRESETS))))
+    physics = rospy.get_param('~physics', 'gel')
+    if physics not in MODELS:
+        raise ParamError('parameter %s is %r; it must be one of %s'
+                         % (rospy.resolve_name('~physics'), physics, ', '.join(MODELS)))
     tcp = _number(rospy.resolve_name('~tcp_length'), rospy.get_param('~tcp_length', 0.15),
                   lambda v: 0.0 < v <= 1.0, 'in (0, 1] m')
     table = _number(rospy.resolve_name('~table_height'), rospy.get_param('~table_height', 0.0))
@@ -128,7 +133,7 @@ def read_params():
     norm = math.sqrt(sum(v * v for v in quat))
     quat = [v / norm for v in quat]
     kwargs = dict(obj=obj, x=values['x'], y=values['y'], yaw=values['yaw'], table_height=table,
-                  tcp_length=tcp, sensor=sensor, seed=seed, gel_mount=mount)
+                  tcp_length=tcp, sensor=sensor, seed=seed, gel_mount=mount, physics=physics)
     return kwargs, rate, (xyz, quat)
 
 
