@@ -8,6 +8,19 @@
     Unstable at any point from SETTLE on: stop the arm at once -> PLACE (down to the grasp height)
     -> RELEASE -> RETREAT -> the next offset from the policy.
 
+Stable is judged with a margin: while the object is held up (HOLD) a frame at ``rotation_threshold -
+success_margin`` or more, rotating, is unstable too (the reading's residual error, e.g. the rim's lag, must not
+pass a bar hanging just past the threshold as held); such a marginal attempt's angle is its settled twist, not a
+censored one, and goes to the policy with its size.
+
+Stopping before the crossing: the arm needs time to stop (a frame, the detector, the brake), and the object
+turns on meanwhile. While lifting, the turn rate (a least-squares line through the last ``PREDICT_FRAMES``
+frames) predicts the angle ``stop_lead`` s ahead; when that prediction reaches the threshold (the angle past
+half of it and growing) the arm stops *before* the crossing, and the attempt is judged on what the object then
+does: a frame past the threshold within ``judge_time`` is unstable as above; otherwise (an elastic twist
+settling below the threshold) the lift goes on at ``creep_factor`` x its speed, without further prediction,
+and a crossing then stops it with a small overshoot. ``stop_lead`` 0: stop only on a frame past the threshold.
+
 Safety: a preemption, a driver error (`ArmError`, `GripperError`, `DetectorError`), a driver lost (`DriverLost`:
 the arm, the gripper or the tactile stream stops answering, in any phase, looked at every ``POLL_PERIOD`` and
 during every gripper call) or any exception stops the arm, lowers an object that is up back to the grasp
@@ -56,6 +69,8 @@ NO_CONTACT, CONTACT, STABLE, ROTATING, TRANSLATING = range(5)
 
 SUCCEEDED, ABORTED, PREEMPTED = 'succeeded', 'aborted', 'preempted'
 
+PREDICT_FRAMES = 5  # frames through which the turn rate is fitted for the predicted crossing
+PREDICT_SPAN = 0.3  # s, the oldest of them at most this long ago
 POLL_PERIOD = 0.01  # s, how often waits look at preemption, at the drivers and at the arm when no frame comes
 LOWER_ABOVE = 0.0005  # m above the grasp pose from which a held object is lowered before the gripper opens
 
@@ -151,6 +166,10 @@ class Settings:
     reset_timeout: float = 2.0
     blackout_timeout: float = 0.5
     censored_ratio: float = 1.5   # a peak under this x the threshold was stopped at it: only its sign is used
+    success_margin: float = math.radians(0.5)  # rad: while held, an angle past threshold - this is not stable
+    stop_lead: float = 0.1        # s ahead the turn rate predicts the angle while lifting (0: no prediction)
+    judge_time: float = 0.3       # s after a predicted stop in which a crossing makes the attempt unstable
+    creep_factor: float = 0.25    # lift speed after a predicted stop that did not cross, x lift_speed
     placed_tolerance: float = 0.003  # m above the grasp pose at which a held object still counts as on the table
     driver_start_timeout: float = 2.0  # s a goal waits at its start for the drivers to be alive before refusing
     min_object_length: float = 0.02  # m, goals (or measurements) outside [min, max] are refused
@@ -166,7 +185,7 @@ class Settings:
                     'force', 'rotation_threshold', 'settle_timeout', 'reset_timeout', 'blackout_timeout',
                     'min_object_length', 'max_object_length')
         non_negative = ('approach_height', 'extra_lift', 'first_hold', 'final_hold', 'finger_margin', 'censored_ratio',
-                        'placed_tolerance', 'driver_start_timeout')
+                        'placed_tolerance', 'driver_start_timeout', 'stop_lead', 'judge_time', 'success_margin')
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -179,6 +198,11 @@ class Settings:
             raise ValueError('grasp_height is %r; it must be a finite number' % (self.grasp_height,))
         if not 0 < self.open_width <= 110:
             raise ValueError('open_width is %r mm; it must be in (0, 110]' % (self.open_width,))
+        if not (isinstance(self.creep_factor, (int, float)) and 0 < self.creep_factor <= 1):
+            raise ValueError('creep_factor is %r; it must be in (0, 1]' % (self.creep_factor,))
+        if self.success_margin >= self.rotation_threshold:
+            raise ValueError('success_margin (%r rad) must be smaller than rotation_threshold (%r rad)'
+                             % (self.success_margin, self.rotation_threshold))
         if self.policy not in POLICIES:
             raise ValueError('policy is %r; it must be one of %s' % (self.policy, ', '.join(POLICIES)))
         if self.closing_axis not in ('x', 'y'):
@@ -213,6 +237,10 @@ class _Unstable(Exception):
     """Raised inside an attempt when the detector says unstable; the attempt places the object back."""
 
 
+class _PredictedStop(Exception):
+    """Raised while lifting when the turn rate predicts the crossing within stop_lead; the arm is stopping."""
+
+
 class RegraspEpisode(object):
     """Runs one goal; see the module docstring. One instance per goal."""
 
@@ -236,6 +264,10 @@ class RegraspEpisode(object):
         self.peak = 0.0          # detector angle of largest magnitude in this attempt
         self.last = None         # latest frame seen
         self.started = False     # the robot was commanded in this goal
+        self.predict = False     # the crossing may still be predicted in this attempt's lift
+        self.track = []          # (time, angle) of this lift's recent frames, for the turn rate
+        self.predicted_stops = 0  # in this goal
+        self.marginal = False    # this attempt was judged unstable while held, within success_margin of the threshold
 
     # ---- top level ------------------------------------------------------------------------------------------
 
@@ -266,7 +298,8 @@ class RegraspEpisode(object):
                     return Outcome(ABORTED, 'no stable grasp in %d attempt(s) (max_attempts); offsets %s mm'
                                    % (self.attempt, ', '.join('%+.1f' % (1000 * o) for o in offsets)),
                                    offsets, angles, self.grasp)
-                saturated = censored(self.peak, target.rotation_threshold, self.s.censored_ratio)
+                # A marginal attempt's angle is the settled twist of the hold, not one cut off at the threshold.
+                saturated = censored(self.peak, target.rotation_threshold, self.s.censored_ratio) and not self.marginal
                 offset = policy.next_offset(self.offset, signed, saturated=saturated)
                 if offset is None:
                     return Outcome(ABORTED, 'no admissible grasp offset left after %d attempt(s) (the centre of '
@@ -338,6 +371,9 @@ class RegraspEpisode(object):
         """True: stable (the object is held up); False: unstable, placed back, released, retreated."""
         s = self.s
         self.peak = 0.0
+        self.marginal = False
+        self.predict = s.stop_lead > 0
+        self.track = []
         self.grasp = grasp = self._grasp_pose(target)
         above = geometry.approach_pose(grasp, s.approach_height)
         try:
@@ -487,8 +523,15 @@ class RegraspEpisode(object):
                 # in the monitor's history) must never end SETTLE or stop a lift.
                 self.last = frame
 
+    def _limit(self, target):
+        """The angle at which a frame is unstable: the threshold, and while held (HOLD) the threshold less
+        ``success_margin``, so that the verdict "stable" allows for the reading's residual error."""
+        if self.phase == 'HOLD':
+            return target.rotation_threshold - min(self.s.success_margin, 0.5 * target.rotation_threshold)
+        return target.rotation_threshold
+
     def _is_unstable(self, frame, target):
-        return abs(frame.angle) >= target.rotation_threshold and (frame.state == ROTATING or frame.unstable)
+        return abs(frame.angle) >= self._limit(target) and (frame.state == ROTATING or frame.unstable)
 
     def _observe(self, frame, target, publish=True):
         """Record a frame; raise _Unstable when it says so."""
@@ -499,10 +542,38 @@ class RegraspEpisode(object):
             self._feedback()
         if self._is_unstable(frame, target):
             self.arm.stop()
-            self.log('info', 'unstable in %s of attempt %d: %s %.2f deg' % (
+            self.marginal = abs(frame.angle) < target.rotation_threshold
+            self.log('info', 'unstable in %s of attempt %d: %s %.2f deg%s' % (
                 self.phase, self.attempt, 'ROTATING' if frame.state == ROTATING else 'state %d' % frame.state,
-                math.degrees(frame.angle)))
+                math.degrees(frame.angle), ' (held within success_margin %.2f deg of the threshold)'
+                % math.degrees(self.s.success_margin) if self.marginal else ''))
             raise _Unstable()
+        if self.predict and self.phase == 'LIFT' and frame.state != NO_CONTACT:
+            predicted = self._predicted(frame)
+            if predicted is not None and abs(predicted) >= target.rotation_threshold:
+                self.arm.stop()
+                self.predict = False
+                self.predicted_stops += 1
+                self.log('info', 'attempt %d: the turn rate predicts %.2f deg in %.2f s (now %.2f deg): stopping the '
+                         'lift before the crossing' % (self.attempt, math.degrees(predicted), self.s.stop_lead,
+                                                      math.degrees(frame.angle)))
+                raise _PredictedStop()
+
+    def _predicted(self, frame):
+        """The angle stop_lead s ahead from the turn rate of the last frames (None: too few, or not turning away
+        past half the threshold)."""
+        self.track.append((frame.time, frame.angle))
+        self.track = [p for p in self.track[-PREDICT_FRAMES:] if p[0] >= frame.time - PREDICT_SPAN]
+        if len(self.track) < 3:
+            return None
+        t = np.array([p[0] for p in self.track])
+        a = np.array([p[1] for p in self.track])
+        if t[-1] - t[0] <= 1e-6:
+            return None
+        rate = float(np.polyfit(t - t[-1], a, 1)[0])
+        if rate * frame.angle <= 0 or abs(frame.angle) < 0.5 * self.s.rotation_threshold:
+            return None
+        return frame.angle + rate * self.s.stop_lead
 
     def _settle(self, target):
         deadline = self.clock.now() + self.s.settle_timeout
@@ -543,6 +614,24 @@ class RegraspEpisode(object):
         """Move along a straight line and wait for it; with ``watch`` (the target) watch the tactile frames.
         ``safing``: the lowering after a fault, which looks only at the arm (not at preemption or the others)."""
         checks = dict(preempt=False, gripper=False, tactile=False) if safing else {}
+        while True:
+            try:
+                return self._follow(pose, speed, watch, checks)
+            except _PredictedStop:
+                # Stopped before the crossing: unstable if it crosses now, else creep on without prediction.
+                self._judge(watch)
+                speed *= self.s.creep_factor
+
+    def _judge(self, target):
+        end = self.clock.now() + self.s.judge_time
+        while True:
+            self._check()
+            now = self.clock.now()
+            if now >= end:
+                return
+            self._watch_once(target, min(POLL_PERIOD, end - now))
+
+    def _follow(self, pose, speed, watch, checks):
         try:
             motion = self.arm.move_line(pose, speed)
         except ArmError:

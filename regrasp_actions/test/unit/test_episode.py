@@ -194,11 +194,12 @@ class FakeDetector(object):
     """Frames at 25 Hz from a scripted world: the angle is slope * (cog - s) * sign once lifted N frames."""
 
     def __init__(self, clock, arm, gripper, cog=0.0, slope=2.5, onset_frames=5, sensor_sign=1, blackout_at=None,
-                 never_stable=False):
+                 never_stable=False, ramp=0.0):
         self.clock, self.arm, self.gripper = clock, arm, gripper
         self.cog, self.slope, self.onset_frames, self.sensor_sign = cog, slope, onset_frames, sensor_sign
         self.blackout_at = blackout_at     # lift (m) from which no frames come
         self.never_stable = never_stable
+        self.ramp = ramp                   # m of lift over which the angle grows to its full value (0: a step)
         self.seq = 0
         self.last_time = clock.t
         self.frames = []
@@ -237,6 +238,8 @@ class FakeDetector(object):
             if self.lift_frames >= self.onset_frames:
                 s = geometry.grasp_offset_of(self.arm.pose, CENTRE, (0, 0, 0, 1), TCP)
                 angle = self.sensor_sign * self.slope * (self.cog - s)
+                if self.ramp > 0:
+                    angle *= min(1.0, (self.arm.tcp_z() - self.contact_z) / self.ramp)
                 if abs(angle) > 0.005:
                     state = ep.ROTATING
         else:
@@ -410,6 +413,62 @@ class EpisodeTest(unittest.TestCase):
         self.assertAlmostEqual(rig.gripper.release_z[0], rig.grasp_z(), places=6)
         self.assertIn('PLACE', rig.phases())
         self.assertEqual(rig.detector.resets, 2)
+
+    def test_a_predicted_crossing_stops_the_lift_before_the_threshold(self):
+        # The angle ramps to 2.5 * 0.06 rad = 8.6 deg over 1 cm of lift: 17 deg/s at 2 cm/s. Stopped on the
+        # frame past 5 deg it would stop up to a frame late; the turn rate stops it before.
+        for lead, early in ((0.1, True), (0.0, False)):
+            with self.subTest(stop_lead=lead):
+                rig = Rig(cog=0.06, ramp=0.01, onset_frames=1)
+                out = rig.run(settings(stop_lead=lead), max_attempts=1)
+                self.assertEqual(out.status, ep.ABORTED)
+                stop_time, stop_z = rig.arm.stops[0]
+                seen = [f for f in rig.detector.frames if f.time <= stop_time and f.state != ep.NO_CONTACT]
+                if early:
+                    self.assertLess(abs(seen[-1].angle), math.radians(5.0), 'stopped only after the crossing')
+                    self.assertTrue(any('predicts' in text for _, text, _ in rig.logs), rig.logs)
+                else:
+                    self.assertGreaterEqual(abs(seen[-1].angle), math.radians(5.0))
+
+    def test_a_predicted_stop_that_does_not_cross_creeps_on_and_holds(self):
+        # An elastic twist settling at 4.3 deg (below the threshold) while it ramps fast: the prediction stops
+        # the lift, nothing crosses within judge_time, the lift goes on slower and the grasp holds.
+        rig = Rig(cog=0.03, ramp=0.004, onset_frames=1)
+        out = rig.run(settings(first_hold=1.0, final_hold=1.0))
+        self.assertEqual(out.status, ep.SUCCEEDED, out.message)
+        self.assertEqual(out.attempts, 1)
+        self.assertTrue(any('predicts' in text for _, text, _ in rig.logs), rig.logs)
+        self.assertEqual(len(rig.arm.stops), 1)
+        self.assertAlmostEqual(rig.arm.tcp_z(), rig.grasp_z() + 0.08, places=6)
+
+    def test_noise_below_half_the_threshold_never_predicts(self):
+        rig = Rig(cog=0.0)
+        made = rig.detector._make
+
+        def noisy(t, made=made, rng=np.random.default_rng(3)):
+            frame = made(t)
+            if frame.state != ep.NO_CONTACT:
+                frame.angle = float(rng.normal(0.0, math.radians(0.8)))
+            return frame
+        rig.detector._make = noisy
+        out = rig.run(settings(first_hold=1.0, final_hold=1.0))
+        self.assertEqual(out.status, ep.SUCCEEDED, out.message)
+        self.assertFalse(rig.arm.stops)
+
+    def test_a_hold_within_the_success_margin_of_the_threshold_is_not_stable(self):
+        # Held at 4.69 deg: stable without a margin; with 0.5 deg unstable, placed back, regrasped towards the
+        # centre of gravity, and its angle handed to the policy with its size (not censored).
+        for margin, attempts in ((0.0, 1), (math.radians(0.5), 2)):
+            with self.subTest(margin=margin):
+                rig = Rig(cog=0.0327, slope=2.5)
+                out = rig.run(settings(success_margin=margin, stop_lead=0.0))
+                self.assertEqual(out.status, ep.SUCCEEDED, out.message)
+                self.assertEqual(out.attempts, attempts)
+                if attempts == 2:
+                    self.assertAlmostEqual(math.degrees(out.angles[0]), 4.69, delta=0.05)
+                    self.assertGreater(out.offsets[1], 0.0)
+                    self.assertTrue(any('success_margin' in text for _, text, _ in rig.logs), rig.logs)
+                    self.assertEqual(rig.gripper.release_z[0], rig.grasp_z())
 
     def test_sensor_facing_the_other_way_still_moves_towards_the_cog(self):
         rig = Rig(cog=-0.04, sign=-1)
