@@ -8,10 +8,10 @@
     Unstable at any point from SETTLE on: stop the arm at once -> PLACE (down to the grasp height)
     -> RELEASE -> RETREAT -> the next offset from the policy.
 
-Stable is judged with a margin: while the object is held up (HOLD) a frame at ``rotation_threshold -
-success_margin`` or more, rotating, is unstable too (the reading's residual error, e.g. the rim's lag, must not
-pass a bar hanging just past the threshold as held); such a marginal attempt's angle is its settled twist, not a
-censored one, and goes to the policy with its size.
+The threshold is judged on the object, not on a reading that is low: while the object is up (LIFT, HOLD) a
+rotating frame at ``rotation_threshold - success_margin`` or more is unstable (the detector reads a held twist
+~0.4 deg low in both simulated worlds: the rim's lag; a bar hanging just past the threshold must not pass as
+held). An attempt found so in HOLD (marginal) hands the policy its settled twist with its size, not censored.
 
 Stopping before the crossing: the arm needs time to stop (a frame, the detector, the brake), and the object
 turns on meanwhile. While lifting, the turn rate (a least-squares line through the last ``PREDICT_FRAMES``
@@ -524,9 +524,10 @@ class RegraspEpisode(object):
                 self.last = frame
 
     def _limit(self, target):
-        """The angle at which a frame is unstable: the threshold, and while held (HOLD) the threshold less
-        ``success_margin``, so that the verdict "stable" allows for the reading's residual error."""
-        if self.phase == 'HOLD':
+        """The angle at which a frame is unstable: the threshold, and while the object is up (LIFT, HOLD) the
+        threshold less ``success_margin``, so that both the stop and the verdict "stable" allow for the reading's
+        residual error (a held twist read low)."""
+        if self.phase in ('LIFT', 'HOLD'):
             return target.rotation_threshold - min(self.s.success_margin, 0.5 * target.rotation_threshold)
         return target.rotation_threshold
 
@@ -542,7 +543,7 @@ class RegraspEpisode(object):
             self._feedback()
         if self._is_unstable(frame, target):
             self.arm.stop()
-            self.marginal = abs(frame.angle) < target.rotation_threshold
+            self.marginal = self.phase == 'HOLD' and abs(frame.angle) < target.rotation_threshold
             self.log('info', 'unstable in %s of attempt %d: %s %.2f deg%s' % (
                 self.phase, self.attempt, 'ROTATING' if frame.state == ROTATING else 'state %d' % frame.state,
                 math.degrees(frame.angle), ' (held within success_margin %.2f deg of the threshold)'
@@ -550,7 +551,7 @@ class RegraspEpisode(object):
             raise _Unstable()
         if self.predict and self.phase == 'LIFT' and frame.state != NO_CONTACT:
             predicted = self._predicted(frame)
-            if predicted is not None and abs(predicted) >= target.rotation_threshold:
+            if predicted is not None and abs(predicted) >= self._limit(target):
                 self.arm.stop()
                 self.predict = False
                 self.predicted_stops += 1

@@ -416,7 +416,9 @@ class EpisodeTest(unittest.TestCase):
 
     def test_a_predicted_crossing_stops_the_lift_before_the_threshold(self):
         # The angle ramps to 2.5 * 0.06 rad = 8.6 deg over 1 cm of lift: 17 deg/s at 2 cm/s. Stopped on the
-        # frame past 5 deg it would stop up to a frame late; the turn rate stops it before.
+        # frame past 4.5 deg (the threshold less success_margin) it would stop up to a frame late; the turn rate
+        # stops it before.
+        limit = math.radians(5.0 - 0.5)
         for lead, early in ((0.1, True), (0.0, False)):
             with self.subTest(stop_lead=lead):
                 rig = Rig(cog=0.06, ramp=0.01, onset_frames=1)
@@ -425,10 +427,10 @@ class EpisodeTest(unittest.TestCase):
                 stop_time, stop_z = rig.arm.stops[0]
                 seen = [f for f in rig.detector.frames if f.time <= stop_time and f.state != ep.NO_CONTACT]
                 if early:
-                    self.assertLess(abs(seen[-1].angle), math.radians(5.0), 'stopped only after the crossing')
+                    self.assertLess(abs(seen[-1].angle), limit, 'stopped only after the crossing')
                     self.assertTrue(any('predicts' in text for _, text, _ in rig.logs), rig.logs)
                 else:
-                    self.assertGreaterEqual(abs(seen[-1].angle), math.radians(5.0))
+                    self.assertGreaterEqual(abs(seen[-1].angle), limit)
 
     def test_a_predicted_stop_that_does_not_cross_creeps_on_and_holds(self):
         # An elastic twist settling at 4.3 deg (below the threshold) while it ramps fast: the prediction stops
@@ -460,7 +462,7 @@ class EpisodeTest(unittest.TestCase):
         # centre of gravity, and its angle handed to the policy with its size (not censored).
         for margin, attempts in ((0.0, 1), (math.radians(0.5), 2)):
             with self.subTest(margin=margin):
-                rig = Rig(cog=0.0327, slope=2.5)
+                rig = Rig(cog=0.0327, slope=2.5, onset_frames=80)   # the twist shows in the first HOLD
                 out = rig.run(settings(success_margin=margin, stop_lead=0.0))
                 self.assertEqual(out.status, ep.SUCCEEDED, out.message)
                 self.assertEqual(out.attempts, attempts)
