@@ -21,6 +21,7 @@
        doc="s the fake UR takes to decelerate on a cancel (ur_robot_driver's stop_trajectory_duration)"/>
   <arg name="sensor" default="mini" doc="simulated GelSight: mini (320x240 at 25 fps) | r15 (640x480 at 30 fps)"/>
   <arg name="seed" default="0"/>
+  <arg name="kinect_rate" default="2.0" doc="Hz of the simulated Kinect's clouds (its ray casting is the lab's largest CPU load)"/>
   <arg name="wsg" default="fake"
        doc="fake (tactile_sim's fake_wsg_driver) | driver (the real wsg_50_driver on tactile_sim's WSG50 emulator)"/>
   <!-- the stack -->
@@ -78,7 +79,7 @@
   <group ns="k4a">
     <node pkg="tactile_sim" type="fake_kinect" name="fake_kinect" output="screen">
       <param name="table_height" value="$(arg table_height)"/>
-      <param name="rate" value="2.0"/>
+      <param name="rate" value="$(arg kinect_rate)"/>
       <param name="seed" value="$(arg seed)"/>
     </node>
   </group>

@@ -10,7 +10,7 @@ generate_messages(DEPENDENCIES actionlib_msgs geometry_msgs)
 
 catkin_package(CATKIN_DEPENDS actionlib_msgs geometry_msgs message_runtime)
 
-catkin_install_python(PROGRAMS scripts/policy_benchmark scripts/sim_trials scripts/regrasp_server
+catkin_install_python(PROGRAMS scripts/held_bias scripts/policy_benchmark scripts/sim_trials scripts/regrasp_server
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)

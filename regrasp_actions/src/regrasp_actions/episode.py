@@ -556,8 +556,8 @@ class RegraspEpisode(object):
                 self.predict = False
                 self.predicted_stops += 1
                 self.log('info', 'attempt %d: the turn rate predicts %.2f deg in %.2f s (now %.2f deg): stopping the '
-                         'lift before the crossing' % (self.attempt, math.degrees(predicted), self.s.stop_lead,
-                                                      math.degrees(frame.angle)))
+                         'lift before the crossing'
+                         % (self.attempt, math.degrees(predicted), self.s.stop_lead, math.degrees(frame.angle)))
                 raise _PredictedStop()
 
     def _predicted(self, frame):

@@ -12,8 +12,9 @@ Parameters
   (0.4918, 0.1333, 0.4879) pointing down, so the grasp point is at (0.4918, 0.1333, 0.3379)); the fingers
   straddle it at its centre when the table is at z 0.3229 (``~table_height``), 4 cm off its centre of gravity.
 - Private: `physics` ('gel' | 'pivot', default 'gel': the grasp physics, `tactile_sim.physics.MODELS`; the
-  README gives each model's equations), `sensor` ('mini' | 'r15', default 'mini'), `tcp_length` (m, 0.15, (0, 1]), `table_height`
-  (m, 0.0), `rate` (physics Hz, 200, (0, 2000]), `seed` (int, 0); the GelSight's mount on the tool:
+  README gives each model's equations), `sensor` ('mini' | 'r15', default 'mini'), `tcp_length` (m, 0.15,
+  (0, 1]), `table_height` (m, 0.0), `rate` (physics Hz, 200, (0, 2000]), `seed` (int, 0); the GelSight's
+  mount on the tool:
   `gel_mount_xyz` (m, [0, -0.015, 0.15]) and `gel_mount_quaternion` ([x, y, z, w], [0, 0.7071068, 0.7071068,
   0]: z along tool0's +y, y along tool0's z), published as the static tf tool0 -> gelsight_optical_frame
   (with `publish_gel_tf`, true) and used for the sign of the rendered rotation (`tactile_sim.world`).
