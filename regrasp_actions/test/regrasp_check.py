@@ -29,6 +29,7 @@ GRASP_Z = 0.3379        # m, the object's centre = the TCP at the grasp (grasp_h
 CENTRE = (0.4919, 0.1333, GRASP_Z)
 TCP = 0.15
 THRESHOLD = math.radians(5.0)
+STOP_TIME = 0.1   # s, the server's stop_time: UR5eArm.stop brakes to rest within it
 FRAME = 1.0 / 25.0
 Z_TOLERANCE = 0.002     # m
 KIN = Ur5eKinematics()
@@ -207,8 +208,10 @@ class UnstableTest(RegraspTestBase):
         rospy.loginfo('regrasp_check: stop latency %.1f ms after the unstable frame, overshoot %.2f mm',
                       1000 * latency, 1000 * overshoot)
         print('STOP LATENCY %.1f ms, overshoot %.2f mm' % (1000 * latency, 1000 * overshoot))
-        self.assertLess(latency, FRAME + 0.06)
-        self.assertLess(overshoot, 0.02 * (FRAME + 0.06))
+        # Detection within a frame (+ 60 ms of transport), then the brake: at rest STOP_TIME later, having gone on
+        # by v STOP_TIME / 2 (the fake UR decelerates over 0.5 s on a cancel, as ur_robot_driver's controller).
+        self.assertLess(latency, FRAME + 0.06 + STOP_TIME)
+        self.assertLess(overshoot, 0.02 * (FRAME + 0.06 + STOP_TIME / 2))
         # Put back at the grasp height before letting go, then grasped again at the new offset.
         self.assertAlmostEqual(m.releases[0], GRASP_Z, delta=Z_TOLERANCE)
         self.assertEqual(len(m.grasps), 2)
