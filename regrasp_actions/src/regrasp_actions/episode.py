@@ -620,17 +620,8 @@ class RegraspEpisode(object):
                 return self._follow(pose, speed, watch, checks)
             except _PredictedStop:
                 # Stopped before the crossing: unstable if it crosses now, else creep on without prediction.
-                self._judge(watch)
+                self._hold(self.s.judge_time, watch)
                 speed *= self.s.creep_factor
-
-    def _judge(self, target):
-        end = self.clock.now() + self.s.judge_time
-        while True:
-            self._check()
-            now = self.clock.now()
-            if now >= end:
-                return
-            self._watch_once(target, min(POLL_PERIOD, end - now))
 
     def _follow(self, pose, speed, watch, checks):
         try:

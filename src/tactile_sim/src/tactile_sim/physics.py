@@ -115,8 +115,10 @@ def mean_contact_radius(length, height, samples=40):
     return total / (samples * samples)
 
 
-class GraspPhysics:
-    """Integrates one grasp through a lift. Call step() with the current lift height and grip force."""
+class GraspModel(object):
+    """What every grasp physics shares: the checked inputs, the friction limits of the two contacts with the
+    model's ``lever`` (m, the torque limit's arm), the `PhysicsState`, and step() in sub-steps of ``dt`` over
+    the model's ``_integrate(h, lift, force)``."""
 
     def __init__(self, obj, gel, offset, force, dt=0.001):
         obj.validate()
@@ -126,14 +128,8 @@ class GraspPhysics:
         if not 1.0 <= force <= 200.0:
             raise ValueError('grip force is %g N; it must be in [1, 200]' % force)
         self.obj, self.gel, self.offset, self.force, self.dt = obj, gel, offset, force, dt
-        patch = contact_patch(obj, gel)
-        self.lever = mean_contact_radius(*patch)
-        arm = obj.cog_offset - offset
-        # Inertia about the grasp axis: a slender body turning about a point |c - s| from its centre of gravity.
-        self.inertia = obj.mass * (obj.length ** 2 / 12.0 + arm ** 2 + obj.height ** 2 / 12.0)
+        self.lever = 0.0
         self.state = PhysicsState()
-        self._omega = 0.0
-        self._slip_velocity = 0.0
 
     # Friction limits for the current grip force: two contacts.
     def torque_limit(self, force=None):
@@ -141,6 +137,32 @@ class GraspPhysics:
 
     def force_limit(self, force=None):
         return 2.0 * self.obj.friction * (self.force if force is None else force)
+
+    def step(self, lift, force=None, duration=None):
+        """Advances by ``duration`` s (default dt) with the grasp ``lift`` m above the table and ``force`` N."""
+        duration = self.dt if duration is None else duration
+        steps = max(1, int(round(duration / self.dt)))
+        h = duration / steps
+        for _ in range(steps):
+            self._integrate(h, lift, self.force if force is None else force)
+        return self.state
+
+    def _integrate(self, h, lift, force):
+        raise NotImplementedError
+
+
+class GraspPhysics(GraspModel):
+    """Integrates one grasp through a lift. Call step() with the current lift height and grip force."""
+
+    def __init__(self, obj, gel, offset, force, dt=0.001):
+        super(GraspPhysics, self).__init__(obj, gel, offset, force, dt)
+        patch = contact_patch(obj, gel)
+        self.lever = mean_contact_radius(*patch)
+        arm = obj.cog_offset - offset
+        # Inertia about the grasp axis: a slender body turning about a point |c - s| from its centre of gravity.
+        self.inertia = obj.mass * (obj.length ** 2 / 12.0 + arm ** 2 + obj.height ** 2 / 12.0)
+        self._omega = 0.0
+        self._slip_velocity = 0.0
 
     def steady_gel_angle(self):
         """Gel twist once fully lifted, if the grasp sticks (ignores the cos term): a quick estimate for tests."""
@@ -155,15 +177,6 @@ class GraspPhysics:
         # The grasp sits at half height; the end's lower edge drops by arm sin(theta) - h/2 (1 - cos(theta)).
         ratio = min(1.0, max(0.0, lift / arm))
         return math.asin(ratio)
-
-    def step(self, lift, force=None, duration=None):
-        """Advances by ``duration`` s (default dt) with the grasp ``lift`` m above the table and ``force`` N."""
-        duration = self.dt if duration is None else duration
-        steps = max(1, int(round(duration / self.dt)))
-        h = duration / steps
-        for _ in range(steps):
-            self._integrate(h, lift, self.force if force is None else force)
-        return self.state
 
     def _integrate(self, h, lift, force):
         s, obj, gel = self.state, self.obj, self.gel

@@ -1,8 +1,9 @@
 """The second grasp physics of the simulated lab, ``physics:=pivot`` (no ROS): quasi-static, the bar pivoting on
 the table, a torsional spring sized by the contact, a limit surface with radial return and viscous creep.
 
-It answers the same calls as `tactile_sim.physics.GraspPhysics` (``step``, ``state``, ``torque_limit``,
-``force_limit``, ``steady_gel_angle``) with the same `PhysicsState`, and is built differently in every part:
+It answers the same calls as `tactile_sim.physics.GraspPhysics` (both are `GraspModel`s: ``step``, ``state``,
+``torque_limit``, ``force_limit``, ``steady_gel_angle``) with the same `PhysicsState`, and is built differently
+in every part:
 
 - **No inertia, no load ramp.** Every step is a static equilibrium of the bar (mass m, centre of gravity c,
   grasp s, d = c - s) under gravity, the grip and the table. The table holds the bar's heavy end (arm
@@ -31,7 +32,7 @@ Angles in radians, lengths in metres, forces in newtons, signs as `tactile_sim.p
 """
 import math
 
-from tactile_sim.physics import GRAVITY, PhysicsState, contact_patch
+from tactile_sim.physics import GRAVITY, GraspModel, contact_patch
 
 REFERENCE_PATCH = (0.0186, 0.0139)   # m, the GelSight Mini's full pad, where the GelSpec stiffnesses hold
 CREEP_SCALE = 10.0                   # the GelSpec dampings (per dynamic slip) x this = the creep's viscosity
@@ -42,17 +43,11 @@ def polar_moment(length, height):
     return length * height * (length ** 2 + height ** 2) / 12.0
 
 
-class PivotPhysics(object):
+class PivotPhysics(GraspModel):
     """One grasp through a lift, quasi-static (see the module docstring). ``dt`` is the creep's time step."""
 
     def __init__(self, obj, gel, offset, force, dt=0.001):
-        obj.validate()
-        gel.validate()
-        if abs(offset) > obj.length / 2:
-            raise ValueError('grasp offset %g m lies outside the object (half length %g m)' % (offset, obj.length / 2))
-        if not 1.0 <= force <= 200.0:
-            raise ValueError('grip force is %g N; it must be in [1, 200]' % force)
-        self.obj, self.gel, self.offset, self.force, self.dt = obj, gel, offset, force, dt
+        super(PivotPhysics, self).__init__(obj, gel, offset, force, dt)
         a, b = contact_patch(obj, gel)
         self.patch = (a, b)
         self.stiffness = gel.torsional_stiffness * polar_moment(a, b) / polar_moment(*REFERENCE_PATCH)
@@ -61,14 +56,7 @@ class PivotPhysics(object):
         self.arm = obj.cog_offset - offset
         self.side = 1.0 if self.arm >= 0 else -1.0
         self.end_arm = abs(self.side * obj.length / 2 - offset)
-        self.state = PhysicsState()
         self._slipping = False
-
-    def torque_limit(self, force=None):
-        return 2.0 * self.obj.friction * (self.force if force is None else force) * self.lever
-
-    def force_limit(self, force=None):
-        return 2.0 * self.obj.friction * (self.force if force is None else force)
 
     def steady_gel_angle(self):
         """Gel twist once hanging free, if it sticks (ignores the cos term)."""
@@ -103,15 +91,6 @@ class PivotPhysics(object):
         for _ in range(30):
             theta_g = weight * self.arm * math.cos(theta_g + slip) / self.stiffness
         return theta_g
-
-    def step(self, lift, force=None, duration=None):
-        """Advances by ``duration`` s (default dt) with the grasp ``lift`` m above the table and ``force`` N."""
-        duration = self.dt if duration is None else duration
-        steps = max(1, int(round(duration / self.dt)))
-        h = duration / steps
-        for _ in range(steps):
-            self._integrate(h, lift, self.force if force is None else force)
-        return self.state
 
     def _integrate(self, h, lift, force):
         s, obj = self.state, self.obj
