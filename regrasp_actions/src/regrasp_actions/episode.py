@@ -18,8 +18,8 @@ turns on meanwhile. While lifting, the turn rate (a least-squares line through t
 frames) predicts the angle ``stop_lead`` s ahead; when that prediction reaches the threshold (the angle past
 half of it and growing) the arm stops *before* the crossing, and the attempt is judged on what the object then
 does: a frame past the threshold within ``judge_time`` is unstable as above; otherwise (an elastic twist
-settling below the threshold) the lift goes on at ``creep_factor`` x its speed, without further prediction,
-and a crossing then stops it with a small overshoot. ``stop_lead`` 0: stop only on a frame past the threshold.
+settling below the threshold) the lift goes on at ``creep_factor`` x its speed for ``creep_distance``, then at
+its speed, without further prediction: a crossing while creeping stops it with a small overshoot. ``stop_lead`` 0: stop only on a frame past the threshold.
 
 Safety: a preemption, a driver error (`ArmError`, `GripperError`, `DetectorError`), a driver lost (`DriverLost`:
 the arm, the gripper or the tactile stream stops answering, in any phase, looked at every ``POLL_PERIOD`` and
@@ -169,7 +169,8 @@ class Settings:
     success_margin: float = math.radians(0.5)  # rad: while held, an angle past threshold - this is not stable
     stop_lead: float = 0.1        # s ahead the turn rate predicts the angle while lifting (0: no prediction)
     judge_time: float = 0.3       # s after a predicted stop in which a crossing makes the attempt unstable
-    creep_factor: float = 0.25    # lift speed after a predicted stop that did not cross, x lift_speed
+    creep_factor: float = 0.2     # lift speed after a predicted stop that did not cross, x lift_speed ...
+    creep_distance: float = 0.01  # ... for this far (m), then lift_speed again
     placed_tolerance: float = 0.003  # m above the grasp pose at which a held object still counts as on the table
     driver_start_timeout: float = 2.0  # s a goal waits at its start for the drivers to be alive before refusing
     min_object_length: float = 0.02  # m, goals (or measurements) outside [min, max] are refused
@@ -185,7 +186,8 @@ class Settings:
                     'force', 'rotation_threshold', 'settle_timeout', 'reset_timeout', 'blackout_timeout',
                     'min_object_length', 'max_object_length')
         non_negative = ('approach_height', 'extra_lift', 'first_hold', 'final_hold', 'finger_margin', 'censored_ratio',
-                        'placed_tolerance', 'driver_start_timeout', 'stop_lead', 'judge_time', 'success_margin')
+                        'placed_tolerance', 'driver_start_timeout', 'stop_lead', 'judge_time', 'success_margin',
+                        'creep_distance')
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -615,13 +617,23 @@ class RegraspEpisode(object):
         """Move along a straight line and wait for it; with ``watch`` (the target) watch the tactile frames.
         ``safing``: the lowering after a fault, which looks only at the arm (not at preemption or the others)."""
         checks = dict(preempt=False, gripper=False, tactile=False) if safing else {}
-        while True:
-            try:
-                return self._follow(pose, speed, watch, checks)
-            except _PredictedStop:
-                # Stopped before the crossing: unstable if it crosses now, else creep on without prediction.
-                self._hold(self.s.judge_time, watch)
-                speed *= self.s.creep_factor
+        try:
+            return self._follow(pose, speed, watch, checks)
+        except _PredictedStop:
+            pass
+        # Stopped before the crossing: unstable if it crosses now; else creep_distance on at creep_factor x the
+        # speed (a crossing then comes slowly: a small overshoot), and the rest of the way at the speed.
+        self._hold(self.s.judge_time, watch)
+        here = np.asarray(self.arm.current_pose(), dtype=float)
+        goal = np.asarray(pose, dtype=float)
+        way = goal[:3, 3] - here[:3, 3]
+        distance = float(np.linalg.norm(way))
+        if distance > self.s.creep_distance:
+            near = goal.copy()
+            near[:3, 3] = here[:3, 3] + way * (self.s.creep_distance / distance)
+            self._follow(near, speed * self.s.creep_factor, watch, checks)
+            return self._follow(goal, speed, watch, checks)
+        return self._follow(goal, speed * self.s.creep_factor, watch, checks)
 
     def _follow(self, pose, speed, watch, checks):
         try:

@@ -120,6 +120,7 @@ def read_settings():
         success_margin=_number('success_margin', d.success_margin, 0.0, 0.5),
         judge_time=_number('judge_time', d.judge_time, 0.0, 5.0),
         creep_factor=_number('creep_factor', d.creep_factor, 0.0, 1.0, low_open=True),
+        creep_distance=_number('creep_distance', d.creep_distance, 0.0, 0.2),
         settle_timeout=_number('settle_timeout', d.settle_timeout, 0.0, 60.0, low_open=True),
         reset_frames=_number('reset_frames', d.reset_frames, 0, 100, integer=True),
         reset_timeout=_number('reset_timeout', d.reset_timeout, 0.0, 60.0, low_open=True),
