@@ -19,7 +19,8 @@ frames) predicts the angle ``stop_lead`` s ahead; when that prediction reaches t
 half of it and growing) the arm stops *before* the crossing, and the attempt is judged on what the object then
 does: a frame past the threshold within ``judge_time`` is unstable as above; otherwise (an elastic twist
 settling below the threshold) the lift goes on at ``creep_factor`` x its speed for ``creep_distance``, then at
-its speed, without further prediction: a crossing while creeping stops it with a small overshoot. ``stop_lead`` 0: stop only on a frame past the threshold.
+its speed, without further prediction: a crossing while creeping stops it with a small overshoot.
+``stop_lead`` 0: stop only on a frame past the threshold.
 
 Safety: a preemption, a driver error (`ArmError`, `GripperError`, `DetectorError`), a driver lost (`DriverLost`:
 the arm, the gripper or the tactile stream stops answering, in any phase, looked at every ``POLL_PERIOD`` and
