@@ -19,6 +19,7 @@
   <exec_depend>actionlib_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>rospy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
   <test_depend>roslaunch</test_depend>
   <test_depend>rostest</test_depend>

@@ -32,5 +32,7 @@
   <test_depend>tactile_sim</test_depend>
   <exec_depend>tactile_sim</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>rosbag</exec_depend>
+  <exec_depend>roslib</exec_depend>
   <test_depend>wsg_50_driver</test_depend>
 </package>
