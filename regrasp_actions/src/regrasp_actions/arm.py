@@ -79,6 +79,7 @@ class _TrajectoryMotion(object):
     def __init__(self, arm, handle, duration):
         self.arm = arm
         self.handle = handle
+        self.duration = duration
         self.deadline = rospy.get_time() + 3.0 * duration + 5.0
         self.stopped = False
         self.result = None
@@ -337,7 +338,6 @@ class UR5eArm(object):
             rospy.logwarn('regrasp: could not send the braking trajectory (%s); cancelling instead', error)
             return None
         brake = _TrajectoryMotion(self, handle, duration)
-        brake.duration = duration
         self.motion = brake
         self.last_stop = ('brake', duration)
         return brake

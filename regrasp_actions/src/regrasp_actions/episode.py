@@ -269,7 +269,6 @@ class RegraspEpisode(object):
         self.started = False     # the robot was commanded in this goal
         self.predict = False     # the crossing may still be predicted in this attempt's lift
         self.track = []          # (time, angle) of this lift's recent frames, for the turn rate
-        self.predicted_stops = 0  # in this goal
         self.marginal = False    # this attempt was judged unstable while held, within success_margin of the threshold
 
     # ---- top level ------------------------------------------------------------------------------------------
@@ -553,17 +552,16 @@ class RegraspEpisode(object):
                 % math.degrees(self.s.success_margin) if self.marginal else ''))
             raise _Unstable()
         if self.predict and self.phase == 'LIFT' and frame.state != NO_CONTACT:
-            predicted = self._predicted(frame)
+            predicted = self._predicted(frame, target)
             if predicted is not None and abs(predicted) >= self._limit(target):
                 self.arm.stop()
                 self.predict = False
-                self.predicted_stops += 1
                 self.log('info', 'attempt %d: the turn rate predicts %.2f deg in %.2f s (now %.2f deg): stopping the '
                          'lift before the crossing'
                          % (self.attempt, math.degrees(predicted), self.s.stop_lead, math.degrees(frame.angle)))
                 raise _PredictedStop()
 
-    def _predicted(self, frame):
+    def _predicted(self, frame, target):
         """The angle stop_lead s ahead from the turn rate of the last frames (None: too few, or not turning away
         past half the threshold)."""
         self.track.append((frame.time, frame.angle))
@@ -575,7 +573,7 @@ class RegraspEpisode(object):
         if t[-1] - t[0] <= 1e-6:
             return None
         rate = float(np.polyfit(t - t[-1], a, 1)[0])
-        if rate * frame.angle <= 0 or abs(frame.angle) < 0.5 * self.s.rotation_threshold:
+        if rate * frame.angle <= 0 or abs(frame.angle) < 0.5 * target.rotation_threshold:
             return None
         return frame.angle + rate * self.s.stop_lead
 

@@ -23,6 +23,10 @@ GRAVITY = 9.81
 SHAPES = ('bar', 'box', 'cylinder')
 MODELS = ('gel', 'pivot')
 """The physics models: 'gel' is `GraspPhysics` (this module), 'pivot' `tactile_sim.pivot.PivotPhysics`."""
+TRIAL_RANGES = {'gel': {'mass': (0.1, 0.6), 'friction': (0.7, 1.1)},
+                'pivot': {'mass': (0.05, 1.0), 'friction': (0.4, 1.5)}}
+"""Per model, the objects' mass (kg) and friction ranges the closed-loop tools draw from (`sim_trials`,
+`held_bias`; `policy_benchmark`'s pivot model): the pivot world's are the wider."""
 
 
 @dataclass
@@ -129,6 +133,7 @@ class GraspModel(object):
             raise ValueError('grip force is %g N; it must be in [1, 200]' % force)
         self.obj, self.gel, self.offset, self.force, self.dt = obj, gel, offset, force, dt
         self.lever = 0.0
+        self.stiffness = gel.torsional_stiffness   # N m / rad of the twist; a model may size it by the contact
         self.state = PhysicsState()
 
     # Friction limits for the current grip force: two contacts.
@@ -137,6 +142,10 @@ class GraspModel(object):
 
     def force_limit(self, force=None):
         return 2.0 * self.obj.friction * (self.force if force is None else force)
+
+    def steady_gel_angle(self):
+        """Gel twist once hanging free, if the grasp sticks (ignores the cos term): a quick estimate."""
+        return self.obj.mass * GRAVITY * (self.obj.cog_offset - self.offset) / self.stiffness
 
     def step(self, lift, force=None, duration=None):
         """Advances by ``duration`` s (default dt) with the grasp ``lift`` m above the table and ``force`` N."""
@@ -163,10 +172,6 @@ class GraspPhysics(GraspModel):
         self.inertia = obj.mass * (obj.length ** 2 / 12.0 + arm ** 2 + obj.height ** 2 / 12.0)
         self._omega = 0.0
         self._slip_velocity = 0.0
-
-    def steady_gel_angle(self):
-        """Gel twist once fully lifted, if the grasp sticks (ignores the cos term): a quick estimate for tests."""
-        return self.obj.mass * GRAVITY * (self.obj.cog_offset - self.offset) / self.gel.torsional_stiffness
 
     def _table_angle_limit(self, lift):
         """Largest rotation before the low (heavy) end of the object touches the table."""

@@ -58,10 +58,6 @@ class PivotPhysics(GraspModel):
         self.end_arm = abs(self.side * obj.length / 2 - offset)
         self._slipping = False
 
-    def steady_gel_angle(self):
-        """Gel twist once hanging free, if it sticks (ignores the cos term)."""
-        return self.obj.mass * GRAVITY * self.arm / self.stiffness
-
     def table_angle(self, lift):
         """Largest |angle| before the heavy end's lower corner touches the table at grasp lift ``lift``."""
         a, h = self.end_arm, self.obj.height
