@@ -1,7 +1,7 @@
 <!-- The simulated lab (tactile_sim: fake UR5e, fake WSG50, simulated GelSight world, fake Azure Kinect) with the
      same detector, size estimator and regrasp server as robot.launch, unchanged. The object's centre of gravity
      is hidden from the stack: only the world knows cog_offset. Send a goal:
-       rostopic pub -1 /regrasp/goal regrasp_actions/RegraspActionGoal '{}'    (or scripts/demo, make demo) -->
+       rostopic pub -1 /regrasp/goal tactile_regrasp_msgs/RegraspActionGoal '{}'    (or scripts/demo, make demo) -->
 <launch>
   <!-- the object on the table (base_link; yaw 0 = its axis along x) -->
   <arg name="shape" default="bar" doc="bar | box | cylinder"/>

@@ -6,22 +6,20 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 add_compile_options(-Wall -Wextra)
 
 find_package(catkin REQUIRED COMPONENTS diagnostic_msgs diagnostic_updater dynamic_reconfigure geometry_msgs
-                                        message_generation nodelet pcl_conversions pluginlib roscpp sensor_msgs
-                                        std_msgs tf2 tf2_eigen tf2_ros visualization_msgs)
+                                        nodelet pcl_conversions pluginlib roscpp sensor_msgs std_msgs
+                                        tactile_regrasp_msgs tf2 tf2_eigen tf2_ros visualization_msgs)
 # The core needs only common, kdtree and sample_consensus. find_package(PCL ... io) drags in VTK, whose Debian
 # config fails without MPI, so the tools find pcl_io as a plain library.
 find_package(PCL REQUIRED COMPONENTS common kdtree sample_consensus)
 find_package(Eigen3 REQUIRED)
 find_library(PCL_IO_LIBRARY NAMES pcl_io HINTS ${PCL_LIBRARY_DIRS})
 
-add_message_files(FILES ObjectDimensions.msg)
-generate_messages(DEPENDENCIES geometry_msgs std_msgs)
 generate_dynamic_reconfigure_options(cfg/ObjectSize.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${PROJECT_NAME}_core
-  CATKIN_DEPENDS dynamic_reconfigure geometry_msgs message_runtime std_msgs
+  CATKIN_DEPENDS dynamic_reconfigure geometry_msgs std_msgs tactile_regrasp_msgs
   DEPENDS EIGEN3 PCL
 )
 
@@ -39,7 +37,7 @@ target_compile_options(${PROJECT_NAME}_core PRIVATE -O2)
 # The ROS layer.
 add_library(${PROJECT_NAME}_nodelet src/nodelet/object_size_nodelet.cpp)
 target_link_libraries(${PROJECT_NAME}_nodelet ${PROJECT_NAME}_core ${catkin_LIBRARIES})
-add_dependencies(${PROJECT_NAME}_nodelet ${PROJECT_NAME}_gencfg ${PROJECT_NAME}_generate_messages_cpp)
+add_dependencies(${PROJECT_NAME}_nodelet ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 
 # Tools: the real-scene segmentation check and the timing benchmark (rosrun object_size evaluate_mosd | benchmark).
 get_filename_component(_default_data "${CMAKE_SOURCE_DIR}/../shared/data" ABSOLUTE)

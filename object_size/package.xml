@@ -2,12 +2,12 @@
 <package format="3">
   <name>object_size</name>
   <version>0.1.0</version>
-  <description>Measures the length, width, height and centre pose of the object on the table from an RGB-D point cloud (table plane by RANSAC, Euclidean clusters, principal axis, percentile extent). Publishes object_size/ObjectDimensions.</description>
+  <description>Measures the length, width, height and centre pose of the object on the table from an RGB-D point cloud (table plane by RANSAC, Euclidean clusters, principal axis, percentile extent). Publishes tactile_regrasp_msgs/ObjectDimensions.</description>
   <maintainer email="tactile-regrasp@example.org">Tactile regrasp developers</maintainer>
   <license>BSD-3-Clause</license>
 
   <buildtool_depend>catkin</buildtool_depend>
-  <build_depend>message_generation</build_depend>
+  <depend>tactile_regrasp_msgs</depend>
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
   <build_depend>sensor_msgs</build_depend>
@@ -35,7 +35,6 @@
   <exec_depend>tf2_ros</exec_depend>
   <depend>libpcl-all-dev</depend>
   <depend>eigen</depend>
-  <exec_depend>message_runtime</exec_depend>
 
   <exec_depend>rospy</exec_depend>
   <test_depend>gtest</test_depend>

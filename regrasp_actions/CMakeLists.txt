@@ -1,14 +1,12 @@
 cmake_minimum_required(VERSION 3.0.2)
 project(regrasp_actions)
 
-find_package(catkin REQUIRED COMPONENTS actionlib_msgs geometry_msgs message_generation)
+find_package(catkin REQUIRED)
 
 catkin_python_setup()
 
-add_action_files(FILES Regrasp.action)
-generate_messages(DEPENDENCIES actionlib_msgs geometry_msgs)
-
-catkin_package(CATKIN_DEPENDS actionlib_msgs geometry_msgs message_runtime)
+# The Regrasp action is in tactile_regrasp_msgs.
+catkin_package()
 
 catkin_install_python(PROGRAMS scripts/held_bias scripts/policy_benchmark scripts/sim_trials scripts/regrasp_server
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

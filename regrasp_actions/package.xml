@@ -7,10 +7,9 @@
   <license>BSD-3-Clause</license>
 
   <buildtool_depend>catkin</buildtool_depend>
-  <build_depend>message_generation</build_depend>
-  <depend>actionlib_msgs</depend>
-  <depend>geometry_msgs</depend>
-  <exec_depend>message_runtime</exec_depend>
+  <exec_depend>tactile_regrasp_msgs</exec_depend>
+  <exec_depend>actionlib_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
@@ -22,8 +21,6 @@
   <exec_depend>control_msgs</exec_depend>
   <exec_depend>wsg_50_common</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
-  <exec_depend>rotation_detector</exec_depend>
-  <exec_depend>object_size</exec_depend>
 
   <test_depend>python3-rospkg</test_depend>
   <test_depend>rosunit</test_depend>

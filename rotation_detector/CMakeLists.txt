@@ -6,18 +6,16 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 add_compile_options(-Wall -Wextra)
 
 find_package(catkin REQUIRED COMPONENTS cv_bridge diagnostic_msgs diagnostic_updater dynamic_reconfigure geometry_msgs
-                                        image_transport message_generation nodelet pluginlib rosbag roscpp sensor_msgs
-                                        std_msgs std_srvs)
+                                        image_transport nodelet pluginlib rosbag roscpp sensor_msgs std_msgs std_srvs
+                                        tactile_regrasp_msgs)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs video videoio)
 
-add_message_files(FILES RotationState.msg)
-generate_messages(DEPENDENCIES geometry_msgs std_msgs)
 generate_dynamic_reconfigure_options(cfg/Thresholds.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${PROJECT_NAME}_core
-  CATKIN_DEPENDS dynamic_reconfigure geometry_msgs message_runtime std_msgs
+  CATKIN_DEPENDS dynamic_reconfigure geometry_msgs std_msgs tactile_regrasp_msgs
   DEPENDS OpenCV
 )
 
@@ -33,7 +31,7 @@ target_compile_options(${PROJECT_NAME}_core PRIVATE -O2)
 # The ROS layer.
 add_library(${PROJECT_NAME}_nodelet src/nodelet/rotation_detector_nodelet.cpp)
 target_link_libraries(${PROJECT_NAME}_nodelet ${PROJECT_NAME}_core ${catkin_LIBRARIES} ${OpenCV_LIBRARIES})
-add_dependencies(${PROJECT_NAME}_nodelet ${PROJECT_NAME}_gencfg ${PROJECT_NAME}_generate_messages_cpp)
+add_dependencies(${PROJECT_NAME}_nodelet ${PROJECT_NAME}_gencfg ${catkin_EXPORTED_TARGETS})
 
 # Offline replay of a bag through the core (used by scripts/evaluate).
 add_executable(${PROJECT_NAME}_replay src/tools/replay.cpp)

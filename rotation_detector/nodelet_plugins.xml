@@ -3,7 +3,7 @@
          base_class_type="nodelet::Nodelet">
     <description>
       Detects and measures the rotation of a grasped object from GelSight images (image): publishes
-      rotation_detector/RotationState on rotation_state for every frame, ~debug_image while subscribed,
+      tactile_regrasp_msgs/RotationState on rotation_state for every frame, ~debug_image while subscribed,
       /diagnostics, and offers ~reset (std_srvs/Trigger).
     </description>
   </class>

@@ -2,12 +2,12 @@
 <package format="3">
   <name>rotation_detector</name>
   <version>0.1.0</version>
-  <description>Detects and measures the rotation of a grasped object from the marker field of a GelSight tactile sensor. Publishes rotation_detector/RotationState per tactile frame.</description>
+  <description>Detects and measures the rotation of a grasped object from the marker field of a GelSight tactile sensor. Publishes tactile_regrasp_msgs/RotationState per tactile frame.</description>
   <maintainer email="tactile-regrasp@example.org">Tactile regrasp developers</maintainer>
   <license>BSD-3-Clause</license>
 
   <buildtool_depend>catkin</buildtool_depend>
-  <build_depend>message_generation</build_depend>
+  <depend>tactile_regrasp_msgs</depend>
   <build_depend>cv_bridge</build_depend>
   <exec_depend>cv_bridge</exec_depend>
   <depend>dynamic_reconfigure</depend>
@@ -32,7 +32,6 @@
   <build_depend>sensor_msgs</build_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <depend>std_msgs</depend>
-  <exec_depend>message_runtime</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>rospy</exec_depend>

@@ -39,7 +39,7 @@ from actionlib_msgs.msg import GoalStatus
 from control_msgs.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
 from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Log
-from rotation_detector.msg import RotationState
+from tactile_regrasp_msgs.msg import RegraspAction, RegraspGoal, RotationState
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import SetBool
@@ -48,7 +48,6 @@ from wsg_50_common.msg import Status
 from wsg_50_common.srv import Move
 
 from regrasp_actions import geometry, trajectory
-from regrasp_actions.msg import RegraspAction, RegraspGoal
 from regrasp_actions.ur5e_kinematics import JOINT_NAMES, Ur5eKinematics
 
 PHASES = ('APPROACH', 'DESCEND', 'CLOSE', 'SETTLE', 'LIFT', 'HOLD', 'PLACE', 'RELEASE', 'RETREAT')

@@ -13,8 +13,7 @@ import numpy as np
 import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
-from object_size.msg import ObjectDimensions
-from regrasp_actions.msg import RegraspAction, RegraspGoal
+from tactile_regrasp_msgs.msg import ObjectDimensions, RegraspAction, RegraspGoal
 
 
 class SimRegraspCheck(unittest.TestCase):

@@ -17,7 +17,7 @@ import rostest
 from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped
 from regrasp_actions import geometry
-from regrasp_actions.msg import RegraspAction, RegraspGoal
+from tactile_regrasp_msgs.msg import RegraspAction, RegraspGoal
 from std_srvs.srv import SetBool
 
 ON_TABLE = 0.005  # m between the bar's lowest point and the table that still counts as on the table

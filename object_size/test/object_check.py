@@ -26,7 +26,7 @@ import numpy as np
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from object_size.msg import ObjectDimensions
+from tactile_regrasp_msgs.msg import ObjectDimensions
 
 
 def yaw_of(q):

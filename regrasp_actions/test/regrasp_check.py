@@ -16,13 +16,12 @@ import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped
-from rotation_detector.msg import RotationState
+from tactile_regrasp_msgs.msg import RegraspAction, RegraspGoal, RotationState
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from wsg_50_common.msg import Status
 
 from regrasp_actions import geometry
-from regrasp_actions.msg import RegraspAction, RegraspGoal
 from regrasp_actions.ur5e_kinematics import JOINT_NAMES, Ur5eKinematics
 
 GRASP_Z = 0.3379        # m, the object's centre = the TCP at the grasp (grasp_height 0)

@@ -12,15 +12,14 @@
   `~onset_frames`, `~blackout_lift` so that a test can change the scenario between goals.
 - `/tactile_sim/object_between_fingers` (Float32, mm) at 50 Hz: the object's width while the gripper holds or
   while the TCP is inside the object's box, else NaN (what the fake WSG closes on).
-- `object` (object_size/ObjectDimensions) at 5 Hz in `~object_frame` (`base`, to exercise the transform).
+- `object` (tactile_regrasp_msgs/ObjectDimensions) at 5 Hz in `~object_frame` (`base`, to exercise the transform).
 """
 import math
 import threading
 
 import numpy as np
 import rospy
-from object_size.msg import ObjectDimensions
-from rotation_detector.msg import RotationState
+from tactile_regrasp_msgs.msg import ObjectDimensions, RotationState
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32
 from std_srvs.srv import Trigger, TriggerResponse

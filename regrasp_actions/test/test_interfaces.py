@@ -7,10 +7,8 @@ import os
 import unittest
 
 import control_msgs.msg
-import object_size.msg
-import regrasp_actions.msg
 import rospkg
-import rotation_detector.msg
+import tactile_regrasp_msgs.msg
 import trajectory_msgs.msg
 import wsg_50_common.msg
 import wsg_50_common.srv
@@ -97,8 +95,8 @@ class NoShadowingTest(unittest.TestCase):
 class OwnInterfacesTest(unittest.TestCase):
 
     def test_rotation_state(self):
-        m = rotation_detector.msg.RotationState
-        self.assertEqual(m._type, 'rotation_detector/RotationState')
+        m = tactile_regrasp_msgs.msg.RotationState
+        self.assertEqual(m._type, 'tactile_regrasp_msgs/RotationState')
         self.assertEqual(fields(m), [
             ('header', 'std_msgs/Header'), ('state', 'uint8'), ('unstable', 'bool'), ('angle', 'float64'),
             ('direction_confidence', 'float64'), ('center_of_rotation', 'geometry_msgs/Point'),
@@ -109,22 +107,22 @@ class OwnInterfacesTest(unittest.TestCase):
         self.assertEqual((m.METHOD_NONE, m.METHOD_MARKERS, m.METHOD_CONTOUR), (0, 1, 2))
 
     def test_object_dimensions(self):
-        m = object_size.msg.ObjectDimensions
-        self.assertEqual(m._type, 'object_size/ObjectDimensions')
+        m = tactile_regrasp_msgs.msg.ObjectDimensions
+        self.assertEqual(m._type, 'tactile_regrasp_msgs/ObjectDimensions')
         self.assertEqual(fields(m), [
             ('header', 'std_msgs/Header'), ('length', 'float64'), ('width', 'float64'), ('height', 'float64'),
             ('pose', 'geometry_msgs/Pose'), ('table_plane', 'float64[4]'), ('num_points', 'uint32')])
 
     def test_regrasp_action(self):
-        self.assertEqual(regrasp_actions.msg.RegraspAction._type, 'regrasp_actions/RegraspAction')
-        self.assertEqual(fields(regrasp_actions.msg.RegraspGoal), [
+        self.assertEqual(tactile_regrasp_msgs.msg.RegraspAction._type, 'tactile_regrasp_msgs/RegraspAction')
+        self.assertEqual(fields(tactile_regrasp_msgs.msg.RegraspGoal), [
             ('object_pose', 'geometry_msgs/PoseStamped'), ('object_length', 'float64'),
             ('rotation_threshold', 'float64'), ('max_attempts', 'uint32')])
-        self.assertEqual(fields(regrasp_actions.msg.RegraspResult), [
+        self.assertEqual(fields(tactile_regrasp_msgs.msg.RegraspResult), [
             ('success', 'bool'), ('message', 'string'), ('attempts', 'uint32'), ('grasp_offset', 'float64'),
             ('grasp_pose', 'geometry_msgs/PoseStamped'), ('attempt_offsets', 'float64[]'),
             ('attempt_angles', 'float64[]')])
-        self.assertEqual(fields(regrasp_actions.msg.RegraspFeedback), [
+        self.assertEqual(fields(tactile_regrasp_msgs.msg.RegraspFeedback), [
             ('attempt', 'uint32'), ('phase', 'string'), ('grasp_offset', 'float64'), ('angle', 'float64'),
             ('rotation_state', 'uint8')])
 

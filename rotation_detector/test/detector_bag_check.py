@@ -10,7 +10,7 @@ import unittest
 
 import rospy
 import rostest
-from rotation_detector.msg import RotationState
+from tactile_regrasp_msgs.msg import RotationState
 
 
 class DetectorBagTest(unittest.TestCase):

@@ -13,7 +13,7 @@ import unittest
 
 import rospy
 import rostest
-from rotation_detector.msg import RotationState
+from tactile_regrasp_msgs.msg import RotationState
 
 VIDEO = 'gelsight_mini_wiggle/wooden_mat/exp_num_6/camera_2.avi'
 FRAMES = 160

@@ -9,7 +9,7 @@ import numpy as np
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rotation_detector.msg import RotationState
+from tactile_regrasp_msgs.msg import RotationState
 from sensor_msgs.msg import Image
 from std_srvs.srv import Trigger
 

@@ -1,8 +1,8 @@
 /**
  * Object size nodelet: an RGB-D cloud in (`points`), the object on the table out (`object`,
- * object_size/ObjectDimensions, in `~target_frame`), `~markers` (box, principal axis, centre), `~object_points` and
- * `~table_points` while subscribed, and `/diagnostics`. The algorithm is object_size_core; this file checks and
- * converts the cloud, transforms the result with tf2 and logs.
+ * tactile_regrasp_msgs/ObjectDimensions, in `~target_frame`), `~markers` (box, principal axis, centre),
+ * `~object_points` and `~table_points` while subscribed, and `/diagnostics`. The algorithm is object_size_core;
+ * this file checks and converts the cloud, transforms the result with tf2 and logs.
  *
  * Threading: the cloud callback, reconfigure and the diagnostics timer may run on different threads of the nodelet
  * manager; the settings and the last status are behind mutexes, held only to copy them, never while a cloud is
@@ -27,17 +27,19 @@
 #include <pcl_conversions/pcl_conversions.h>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
+#include <tactile_regrasp_msgs/ObjectDimensions.h>
 #include <tf2_eigen/tf2_eigen.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
 
-#include "object_size/ObjectDimensions.h"
 #include "object_size/ObjectSizeConfig.h"
 #include "object_size/estimator.h"
 
 namespace object_size
 {
+using tactile_regrasp_msgs::ObjectDimensions;
+
 namespace
 {
 constexpr double kDeg = M_PI / 180.0;

@@ -11,7 +11,7 @@ import collections
 import threading
 
 import rospy
-from rotation_detector.msg import RotationState
+from tactile_regrasp_msgs.msg import RotationState
 from std_srvs.srv import Trigger
 
 from regrasp_actions.episode import DetectorError, Frame

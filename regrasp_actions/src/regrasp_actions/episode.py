@@ -65,7 +65,7 @@ from regrasp_actions.policy import POLICIES, censored, make_policy
 
 PHASES = ('APPROACH', 'DESCEND', 'CLOSE', 'SETTLE', 'LIFT', 'HOLD', 'PLACE', 'RELEASE', 'RETREAT')
 
-# rotation_detector/RotationState.state
+# tactile_regrasp_msgs/RotationState.state
 NO_CONTACT, CONTACT, STABLE, ROTATING, TRANSLATING = range(5)
 
 SUCCEEDED, ABORTED, PREEMPTED = 'succeeded', 'aborted', 'preempted'

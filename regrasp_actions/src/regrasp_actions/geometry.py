@@ -3,7 +3,7 @@
 Conventions
 - Quaternions are (x, y, z, w), as geometry_msgs/Quaternion; poses are 4x4 homogeneous matrices in
   `base_link` unless said otherwise; lengths in metres, angles in radians.
-- The object's centre pose (object_size/ObjectDimensions.pose) has x along the principal axis and z up
+- The object's centre pose (tactile_regrasp_msgs/ObjectDimensions.pose) has x along the principal axis and z up
   (the table normal). An offset ``s`` is measured along that x axis from the geometric centre.
 - The gripper's TCP is the point between the fingertips, ``tcp_offset`` metres along tool0's z axis.
   Grasps are top-down: tool0's z axis points down (-``up``) and the fingers close along tool0's y axis

@@ -1,4 +1,4 @@
-"""The `regrasp` action server (regrasp_actions/Regrasp): the ROS layer over `regrasp_actions.episode`.
+"""The `regrasp` action server (tactile_regrasp_msgs/Regrasp): the ROS layer over `regrasp_actions.episode`.
 
 It reads the parameters (README: names, types, defaults, ranges), builds the UR5e arm, WSG50 gripper and
 rotation-detector adapters, waits until all three answer (logging what is missing, throttled) and only then
@@ -18,14 +18,13 @@ import numpy as np
 import rospy
 import tf2_ros
 from geometry_msgs.msg import PoseStamped
-from object_size.msg import ObjectDimensions
+from tactile_regrasp_msgs.msg import ObjectDimensions, RegraspAction, RegraspFeedback, RegraspResult
 
 from regrasp_actions import geometry, trajectory
 from regrasp_actions.arm import UR5eArm, load_kinematics
 from regrasp_actions.detector import RotationMonitor
 from regrasp_actions.episode import PREEMPTED, SUCCEEDED, RegraspEpisode, Settings, Target
 from regrasp_actions.gripper import Wsg50Gripper
-from regrasp_actions.msg import RegraspAction, RegraspFeedback, RegraspResult
 from regrasp_actions.ur5e_kinematics import JOINT_NAMES
 
 

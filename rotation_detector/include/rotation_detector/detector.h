@@ -17,7 +17,7 @@
 
 namespace rotation_detector
 {
-/// Same values as rotation_detector/RotationState.
+/// Same values as tactile_regrasp_msgs/RotationState.
 enum class State : uint8_t
 {
   kNoContact = 0,

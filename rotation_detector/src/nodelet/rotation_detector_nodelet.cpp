@@ -1,5 +1,5 @@
 /**
- * Rotation detector nodelet: GelSight images in (`image`), one rotation_detector/RotationState out per frame
+ * Rotation detector nodelet: GelSight images in (`image`), one tactile_regrasp_msgs/RotationState out per frame
  * (`rotation_state`), a lazily drawn `~debug_image`, `/diagnostics`, the `~reset` service and
  * dynamic_reconfigure of the thresholds. The algorithm is rotation_detector_core; this file converts and logs.
  *
@@ -25,9 +25,9 @@
 #include <ros/ros.h>
 #include <sensor_msgs/image_encodings.h>
 #include <std_srvs/Trigger.h>
+#include <tactile_regrasp_msgs/RotationState.h>
 
 #include "rotation_detector/ThresholdsConfig.h"
-#include "rotation_detector/RotationState.h"
 #include "rotation_detector/detector.h"
 #include "rotation_detector/input.h"
 
@@ -96,7 +96,7 @@ private:
     watchdog_ = nh.createWallTimer(ros::WallDuration(2.0), [this](const ros::WallTimerEvent&) { watchdog(); });
 
     reset_service_ = pnh.advertiseService("reset", &RotationDetectorNodelet::onReset, this);
-    state_publisher_ = nh.advertise<rotation_detector::RotationState>("rotation_state", 10);
+    state_publisher_ = nh.advertise<tactile_regrasp_msgs::RotationState>("rotation_state", 10);
     image_transport::ImageTransport private_it(pnh);
     debug_publisher_ = private_it.advertise("debug_image", 1);
     // The detector keeps temporal state (reference, tracks): it always subscribes, never lazily.
@@ -246,9 +246,9 @@ private:
 
   static ros::Time toTime(double seconds) { return seconds > 0 ? ros::Time(seconds) : ros::Time(); }
 
-  static rotation_detector::RotationStatePtr toMessage(const Result& r, const std_msgs::Header& header)
+  static tactile_regrasp_msgs::RotationStatePtr toMessage(const Result& r, const std_msgs::Header& header)
   {
-    auto m = boost::make_shared<rotation_detector::RotationState>();
+    auto m = boost::make_shared<tactile_regrasp_msgs::RotationState>();
     m->header = header;
     m->state = static_cast<uint8_t>(r.state);
     m->unstable = r.unstable;
