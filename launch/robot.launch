@@ -44,7 +44,7 @@
   <arg name="method" default="rigid" doc="detector: rigid | paper"/>
   <arg name="size_method" default="extent" doc="object_size: extent | paper"/>
   <arg name="policy" default="secant" doc="secant | paper"/>
-  <arg name="max_attempts" default="6"/>
+  <arg name="max_attempts" default="" doc="attempts per goal; empty = the server's max_attempts (6)"/>
   <arg name="tcp_offset" default="0.15" doc="m from tool0 to the point between the fingertips (measure it)"/>
   <arg name="server_params" default="$(find tactile_regrasp)/config/regrasp_server.yaml"/>
   <arg name="rviz" default="false"/>

@@ -26,7 +26,7 @@
        doc="fake (tactile_sim's fake_wsg_driver) | driver (the real wsg_50_driver on tactile_sim's WSG50 emulator)"/>
   <!-- the stack -->
   <arg name="policy" default="secant" doc="secant | paper"/>
-  <arg name="max_attempts" default="6"/>
+  <arg name="max_attempts" default="" doc="attempts per goal; empty = the server's max_attempts (6)"/>
   <arg name="method" default="rigid" doc="detector: rigid | paper"/>
   <arg name="size_method" default="extent" doc="object_size: extent | paper"/>
   <arg name="rviz" default="false"/>

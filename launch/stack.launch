@@ -8,7 +8,7 @@
   <arg name="method" default="rigid" doc="detector: rigid | paper"/>
   <arg name="size_method" default="extent" doc="object_size: extent | paper"/>
   <arg name="policy" default="secant" doc="secant | paper"/>
-  <arg name="max_attempts" default="6"/>
+  <arg name="max_attempts" default="" doc="attempts per goal; empty = the server's max_attempts (6)"/>
   <arg name="tcp_offset" default="0.15" doc="m from tool0 to the point between the fingertips"/>
   <arg name="server_params" default="$(find tactile_regrasp)/config/regrasp_server.yaml"/>
   <arg name="server_overrides" default="" doc="a second YAML of server parameters loaded over server_params (tests)"/>
@@ -33,7 +33,7 @@
     <rosparam command="load" file="$(arg server_params)"/>
     <rosparam if="$(eval server_overrides != '')" command="load" file="$(arg server_overrides)"/>
     <param name="policy" value="$(arg policy)"/>
-    <param name="max_attempts" value="$(arg max_attempts)"/>
+    <param if="$(eval max_attempts != '')" name="max_attempts" value="$(arg max_attempts)"/>
     <param name="tcp_offset" value="$(arg tcp_offset)"/>
     <param name="base_frame" value="$(arg base_frame)"/>
     <param if="$(eval kinematics_config != '')" name="kinematics_config" value="$(arg kinematics_config)"/>

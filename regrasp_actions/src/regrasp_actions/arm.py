@@ -26,6 +26,7 @@ client is used from the goal thread only (``stop`` included).
 """
 import math
 import threading
+import traceback
 
 import actionlib
 import numpy as np
@@ -335,7 +336,8 @@ class UR5eArm(object):
         try:
             handle = self.client.send_goal(FollowJointTrajectoryGoal(trajectory=msg))
         except Exception as error:  # noqa: B902 - a failed brake falls back to the cancel
-            rospy.logwarn('regrasp: could not send the braking trajectory (%s); cancelling instead', error)
+            rospy.logwarn('regrasp: could not send the braking trajectory (%s); cancelling instead\n%s', error,
+                          traceback.format_exc())
             return None
         brake = _TrajectoryMotion(self, handle, duration)
         self.motion = brake

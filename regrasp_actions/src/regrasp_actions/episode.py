@@ -160,7 +160,7 @@ class Settings:
     force: float = 30.0
     rotation_threshold: float = math.radians(5.0)
     policy: str = 'secant'
-    max_attempts: int = 5
+    max_attempts: int = 6
     finger_margin: float = 0.015
     settle_timeout: float = 5.0
     reset_frames: int = 5
@@ -685,6 +685,7 @@ class RegraspEpisode(object):
         try:
             self.arm.stop()
         except Exception as error:  # noqa: B902 - keep going: lowering and opening matter more
+            self._unexpected('the arm stop', error)
             notes.append('arm stop failed: %s' % error)
         height = self._height()
         held_up = self._held_up()
@@ -702,6 +703,7 @@ class RegraspEpisode(object):
                 self.lift_started = False
                 notes.append('object lowered back to the table')
             except Exception as error:  # noqa: B902
+                self._unexpected('lowering the object', error)
                 if self._held_up():
                     now = self._height()
                     notes.append('could not lower the object (%s); the object %s up: the gripper keeps holding it'
@@ -724,5 +726,11 @@ class RegraspEpisode(object):
             self.closed = False
             notes.append('gripper open')
         except Exception as error:  # noqa: B902
+            self._unexpected('opening the gripper', error)
             notes.append('could not open the gripper: %s' % error)
         return '; ' + '; '.join(notes) if notes else ''
+
+    def _unexpected(self, what, error):
+        """Logs the traceback of an error that is no driver's own (a bug, not a fault), as actionlib does."""
+        if not isinstance(error, RegraspError):
+            self.log('error', 'traceback of the unexpected error in %s:\n%s' % (what, traceback.format_exc()))

@@ -618,6 +618,32 @@ class EpisodeTest(unittest.TestCase):
         self.assertIn('internal error', out.message)
         self.assertIn('boom', out.message)
         self.assertFalse(rig.gripper.holding)
+        tracebacks = [text for level, text, _ in rig.logs if 'Traceback' in text]
+        self.assertEqual(len(tracebacks), 1, rig.logs)
+        self.assertIn("RuntimeError: boom", tracebacks[0])
+        self.assertIn('move_line', tracebacks[0])   # the frame that raised
+
+    def test_a_bug_while_making_safe_is_logged_with_its_traceback(self):
+        rig = Rig(cog=0.0)
+        original = rig.arm.move_line
+
+        def move_line(pose, speed):
+            if rig.feedback and rig.feedback[-1].phase == 'LIFT':
+                raise ep.ArmError('trajectory aborted')      # a driver's fault: no traceback
+            return original(pose, speed)
+
+        def release(width):
+            raise KeyError('missing joint')                   # a bug: its traceback is logged
+        rig.arm.move_line = move_line
+        rig.gripper.release = release
+        out = rig.run()
+        self.assertEqual(out.status, ep.ABORTED)
+        self.assertIn('trajectory aborted', out.message)
+        self.assertIn('could not open the gripper', out.message)
+        tracebacks = [text for level, text, _ in rig.logs if 'Traceback' in text]
+        self.assertEqual(len(tracebacks), 1, rig.logs)
+        self.assertIn('opening the gripper', tracebacks[0])
+        self.assertIn("KeyError: 'missing joint'", tracebacks[0])
 
     def test_feedback_every_frame_while_lifting(self):
         rig = Rig(cog=0.0)
