@@ -25,14 +25,15 @@ class DetectorBagTest(unittest.TestCase):
         def on_state(msg):
             with lock:
                 states.append(msg)
-        rospy.Subscriber('/gelsight/rotation_state', RotationState, on_state, queue_size=500)
-        # Wait until the detector subscribes to the images, then play the bag once.
+        subscriber = rospy.Subscriber('/gelsight/rotation_state', RotationState, on_state, queue_size=500)
+        # Connected to the detector's output first; then rosbag waits until the detector subscribes to the images
+        # (only those are played: nobody subscribes to the truth topic) and plays the bag once.
         deadline = time.monotonic() + 20
-        while time.monotonic() < deadline and not self._subscribed():
-            time.sleep(0.2)
-        time.sleep(1.0)
-        play = subprocess.run(['rosbag', 'play', '--clock', '-q', os.path.join(dataset, grasp['bag'])],
-                              timeout=60)
+        while time.monotonic() < deadline and subscriber.get_num_connections() == 0:
+            time.sleep(0.05)
+        self.assertGreater(subscriber.get_num_connections(), 0, 'the detector publishes rotation_state')
+        play = subprocess.run(['rosbag', 'play', '--clock', '-q', '--wait-for-subscribers', '--topics',
+                               '/gelsight/image_raw', '--bags', os.path.join(dataset, grasp['bag'])], timeout=60)
         self.assertEqual(play.returncode, 0)
         deadline = time.monotonic() + 10
         while time.monotonic() < deadline and len(states) < grasp['frames']:
@@ -56,16 +57,6 @@ class DetectorBagTest(unittest.TestCase):
         self.assertLessEqual(abs(first_unstable - true_unstable), rospy.get_param('~onset_tolerance'))
         self.assertTrue(all(m.unstable for m in got[first_unstable:]), 'unstable is latched')
         self.assertGreater(got[-1].contact_markers, 0)
-
-    @staticmethod
-    def _subscribed():
-        try:
-            import rosgraph
-            master = rosgraph.Master('/detector_bag_check')
-            _, subs, _ = master.getSystemState()
-            return any(t == '/gelsight/image_raw' for t, _ in subs)
-        except Exception:
-            return False
 
 
 if __name__ == '__main__':

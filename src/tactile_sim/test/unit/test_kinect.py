@@ -1,6 +1,5 @@
 """The simulated Azure Kinect renderer (tactile_sim.kinect), without ROS."""
 import math
-import time
 import unittest
 
 import numpy as np
@@ -276,18 +275,6 @@ class ObjectDescriptionTest(unittest.TestCase):
             kinect.check_scene(kinect.Scene(), kinect.KinectCamera(translation=(0.6, 0.0, -0.1)))
         with self.assertRaises(ValueError):
             kinect.KinectCamera(rotation=np.diag([1.0, 1.0, -1.0]))
-
-
-class TimingTest(KinectTestBase):
-
-    def test_render_time(self):
-        kinect.render(self.scene, self.camera, 0)
-        runs = 10
-        start = time.perf_counter()
-        for i in range(runs):
-            kinect.render(self.scene, self.camera, i)
-        per_cloud = (time.perf_counter() - start) / runs
-        print('render of one 640x576 cloud (noise on): %.1f ms' % (per_cloud * 1e3))
 
 
 if __name__ == '__main__':
