@@ -6,7 +6,6 @@ that names them. Live sources that are missing or go away are retried with backo
 /diagnostics, and stream again once they are back. Nothing empty or corrupt is ever published.
 """
 import os
-import socket
 import sys
 import tempfile
 import time
@@ -15,18 +14,11 @@ import unittest
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticStatus
+from tactile_sim.testing import free_port, wait_for
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from gelsight_test_tools import Node, Recorder, wait_for  # noqa: E402
+from gelsight_test_tools import Node, Recorder  # noqa: E402
 from mjpeg_server import MjpegServer  # noqa: E402
-
-
-def free_port():
-    s = socket.socket()
-    s.bind(('127.0.0.1', 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
 
 
 class BadSourcesTest(unittest.TestCase):

@@ -9,7 +9,6 @@ is logged as an ERROR naming the file and the frame counts, and /diagnostics say
 """
 import os
 import shutil
-import socket
 import sys
 import tempfile
 import unittest
@@ -19,9 +18,10 @@ import numpy as np
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticStatus
+from tactile_sim.testing import free_port, wait_for
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from gelsight_test_tools import Node, Recorder, wait_for  # noqa: E402
+from gelsight_test_tools import Node, Recorder  # noqa: E402
 from mjpeg_server import MjpegServer  # noqa: E402
 
 WIDTH, HEIGHT = 320, 240
@@ -234,10 +234,7 @@ class CorruptSourcesTest(unittest.TestCase):
         self.assertIn('is back', node.output())
 
     def test_stream_with_truncated_frames(self):
-        s = socket.socket()
-        s.bind(('127.0.0.1', 0))
-        port = s.getsockname()[1]
-        s.close()
+        port = free_port()
         url = 'http://127.0.0.1:%d/stream.mjpg' % port
         # Flat grey 150 with a dark disc: a truncated frame decoded anyway has its lower part made up.
         server = MjpegServer(port, fps=30.0, size=(320, 240), corrupt_every=5)

@@ -51,16 +51,6 @@ class Recorder(object):
             s.unregister()
 
 
-def wait_for(condition, timeout, step=0.05):
-    """Polls condition() until it is true or timeout s pass; returns its last value."""
-    deadline = time.monotonic() + timeout
-    value = condition()
-    while not value and time.monotonic() < deadline and not rospy.is_shutdown():
-        time.sleep(step)
-        value = condition()
-    return value
-
-
 def load_nodelet(manager, name, params):
     """Sets the nodelet's private parameters and loads gelsight_driver/GelSightNodelet as `name`."""
     for key, value in params.items():

@@ -10,9 +10,10 @@ import cv2
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticStatus
+from tactile_sim.testing import wait_for
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from gelsight_test_tools import Recorder, load_nodelet, make_video, unload_nodelet, wait_for  # noqa: E402
+from gelsight_test_tools import Recorder, load_nodelet, make_video, unload_nodelet  # noqa: E402
 
 # One real GelSight Mini recording with a clearly visible rotation (../shared/data/README.md).
 REAL_VIDEO = 'gelsight_mini_wiggle/wooden_mat/exp_num_6/camera_2.avi'

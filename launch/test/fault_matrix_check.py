@@ -49,6 +49,7 @@ from wsg_50_common.srv import Move
 
 from regrasp_actions import geometry, trajectory
 from regrasp_actions.ur5e_kinematics import JOINT_NAMES, Ur5eKinematics
+from tactile_sim.testing import wait_for
 
 PHASES = ('APPROACH', 'DESCEND', 'CLOSE', 'SETTLE', 'LIFT', 'HOLD', 'PLACE', 'RELEASE', 'RETREAT')
 CAUSE = {'cancel': 'preempted', 'gripper': 'gripper driver lost', 'arm': 'arm driver lost',
@@ -133,13 +134,7 @@ class World(object):
             return [self.joints[n] for n in JOINT_NAMES]
 
     def wait_for(self, condition, timeout, what):
-        deadline = time.time() + timeout
-        while time.time() < deadline and not rospy.is_shutdown():
-            with self.lock:
-                if condition():
-                    return
-            time.sleep(0.05)
-        raise AssertionError('%s not within %.0f s' % (what, timeout))
+        wait_for(condition, timeout, what, step=0.05, lock=self.lock)
 
 
 def node_pid(name):

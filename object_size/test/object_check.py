@@ -27,6 +27,7 @@ import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from tactile_regrasp_msgs.msg import ObjectDimensions
+from tactile_sim.testing import wait_for
 
 
 def yaw_of(q):
@@ -57,13 +58,7 @@ class ObjectCheck(unittest.TestCase):
             cls.statuses.extend(msg.status)
 
     def wait_for(self, condition, timeout):
-        end = time.time() + timeout
-        while time.time() < end and not rospy.is_shutdown():
-            with self.lock:
-                if condition():
-                    return True
-            time.sleep(0.05)
-        return False
+        return bool(wait_for(condition, timeout, step=0.05, lock=self.lock))
 
     def test_object(self):
         path = rospy.get_param('~skip_unless_file', '')

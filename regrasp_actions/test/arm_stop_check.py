@@ -3,6 +3,7 @@
 the brake holds the arm within about stop_time of the call and a few tenths of a mm further along the lift, the
 cancel only after 0.5 s and several mm; both end at rest and the next motion starts from there. Prints the
 figures (time to rest, distance after the call)."""
+import functools
 import time
 import unittest
 
@@ -11,18 +12,13 @@ import rospy
 import rostest
 
 from regrasp_actions.arm import UR5eArm
+from tactile_sim.testing import wait_for
 
 LIFT_SPEED = 0.02   # m/s, the server's lift_speed
 
 
-def wait_for(predicate, timeout, period=0.005):
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(period)
-    return predicate()
+# Polled every 5 ms: the stop is timed to the sample.
+wait_for = functools.partial(wait_for, step=0.005)
 
 
 class ArmStopTest(unittest.TestCase):

@@ -23,6 +23,7 @@ from wsg_50_common.msg import Status
 
 from regrasp_actions import geometry
 from regrasp_actions.ur5e_kinematics import JOINT_NAMES, Ur5eKinematics
+from tactile_sim.testing import wait_for
 
 GRASP_Z = 0.3379        # m, the object's centre = the TCP at the grasp (grasp_height 0)
 CENTRE = (0.4919, 0.1333, GRASP_Z)
@@ -79,14 +80,7 @@ class Monitor(object):
             return self.z[-1][1]
 
     def wait_for(self, condition, timeout):
-        deadline = time.time() + timeout
-        while time.time() < deadline and not rospy.is_shutdown():
-            with self.lock:
-                if condition():
-                    return True
-            time.sleep(0.02)
-        with self.lock:
-            return condition()
+        return bool(wait_for(condition, timeout, lock=self.lock))
 
     def stop_latency(self):
         """(first unstable stamp, s until the tool stopped rising, m it rose meanwhile) from /joint_states stamps."""

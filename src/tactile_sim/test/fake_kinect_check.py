@@ -15,6 +15,7 @@ import rostest
 import tf2_ros
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import PointCloud2, PointField
+from tactile_sim.testing import wait_for
 
 WIDTH, HEIGHT = 640, 576
 ABOVE_TABLE = 0.01      # m: object points are this far above the table plane
@@ -74,16 +75,11 @@ class FakeKinectCheck(unittest.TestCase):
             return self.clouds[-1][1] if self.clouds else None
 
     def wait_for(self, condition, timeout, what, step=None):
-        """Polls condition() (returning a value or None) until it holds; calls step() each round."""
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and not rospy.is_shutdown():
-            if step is not None:
-                step()
+        """Polls condition() (returning a value, e.g. an array, or None) until it holds; calls step() each round."""
+        def boxed():
             value = condition()
-            if value is not None:
-                return value
-            rospy.sleep(0.05)
-        self.fail('timed out after %.0f s waiting for %s' % (timeout, what))
+            return None if value is None else (value,)
+        return wait_for(boxed, timeout, what, step=0.05, each=step, sleep=rospy.sleep)[0]
 
     def first_cloud(self):
         return self.wait_for(self.latest, 30.0, 'a cloud on %s' % self.topic)

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
 """rostest of the fake UR5e driver (test/fake_ur.test): action, joint states, tf and the sim knobs."""
+import functools
 import threading
 import unittest
 
@@ -15,21 +16,15 @@ from std_msgs.msg import Bool
 from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import JointTrajectoryPoint
 
-from tactile_sim import ur5e
+from tactile_sim import testing, ur5e
 
 ACTION = '/scaled_pos_joint_traj_controller/follow_joint_trajectory'
 DRIVER = '/fake_ur_driver'
 NAMES = list(ur5e.JOINT_NAMES)
 
 
-def wait_for(condition, timeout, step=0.01):
-    """Poll condition() until true or timeout seconds have passed; returns its last value."""
-    deadline = rospy.get_time() + timeout
-    value = condition()
-    while not value and rospy.get_time() < deadline and not rospy.is_shutdown():
-        rospy.sleep(step)
-        value = condition()
-    return value
+# In ROS time, every 10 ms.
+wait_for = functools.partial(testing.wait_for, step=0.01, clock=rospy.get_time, sleep=rospy.sleep)
 
 
 def make_goal(points, names=None):

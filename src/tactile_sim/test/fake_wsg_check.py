@@ -11,6 +11,7 @@ from std_msgs.msg import Bool, Float32
 from std_srvs.srv import Empty, Trigger
 from wsg_50_common.msg import Status
 from wsg_50_common.srv import Conf, Incr, Move
+from tactile_sim.testing import wait_for
 
 NS = '/wsg_50_driver/'
 OBJECT_TOPIC = '/tactile_sim/object_between_fingers'
@@ -61,14 +62,7 @@ class FakeWsgBase(unittest.TestCase):
 
     def wait_for(self, condition, timeout, what):
         """Poll `condition()` until true; fail naming `what` after `timeout` s."""
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline and not rospy.is_shutdown():
-            with self.lock:
-                value = condition()
-            if value:
-                return value
-            time.sleep(0.01)
-        self.fail('timed out after %.1f s waiting for %s' % (timeout, what))
+        return wait_for(condition, timeout, what, step=0.01, lock=self.lock)
 
     def wait_for_width(self, width, timeout=2.0):
         """The first status at `width` (within TOL) with the fingers at rest."""

@@ -21,6 +21,7 @@ from wsg_50_common.msg import Status
 from wsg_50_common.srv import Move
 
 from tactile_sim.ur5e import JOINT_NAMES, UR5eKinematics
+from tactile_sim.testing import wait_for
 
 ACTION = '/scaled_pos_joint_traj_controller/follow_joint_trajectory'
 TABLE = 0.3229
@@ -140,14 +141,7 @@ class SimWorldTest(unittest.TestCase):
             return getattr(self, name)
 
     def wait_for(self, predicate, timeout, what):
-        deadline = time.time() + timeout
-        while time.time() < deadline and not rospy.is_shutdown():
-            with self.lock:
-                value = predicate()
-            if value:
-                return value
-            time.sleep(0.02)
-        self.fail('timed out after %.1f s waiting for %s' % (timeout, what))
+        return wait_for(predicate, timeout, what, lock=self.lock)
 
     def joint_positions(self):
         self.wait_for(lambda: len(self.joints) == 6, 10.0, 'UR joint states')
