@@ -27,7 +27,7 @@
   <test_depend>gtest</test_depend>
 
   <test_depend>roslib</test_depend>
-  <test_depend>tactile_sim</test_depend>
+  <test_depend>tactile_regrasp_common</test_depend>
   <test_depend>python3-rospkg</test_depend>
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>

@@ -13,6 +13,7 @@
   <exec_depend>object_size</exec_depend>
   <exec_depend>regrasp_actions</exec_depend>
   <exec_depend>tactile_regrasp_msgs</exec_depend>
+  <exec_depend>tactile_regrasp_common</exec_depend>
   <exec_depend>tactile_sim</exec_depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

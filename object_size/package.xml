@@ -42,6 +42,7 @@
   <test_depend>roslaunch</test_depend>
   <test_depend>rosunit</test_depend>
   <test_depend>tactile_sim</test_depend>
+  <test_depend>tactile_regrasp_common</test_depend>
   <test_depend>pcl_ros</test_depend>
 
   <test_depend>python3-numpy</test_depend>

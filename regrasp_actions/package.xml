@@ -8,6 +8,7 @@
 
   <buildtool_depend>catkin</buildtool_depend>
   <exec_depend>tactile_regrasp_msgs</exec_depend>
+  <exec_depend>tactile_regrasp_common</exec_depend>
   <exec_depend>actionlib_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rospy</exec_depend>

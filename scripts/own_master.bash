@@ -9,7 +9,7 @@ launch_on_own_master() {
   local log="$1"
   shift
   local port
-  port=$(/usr/bin/python3 -c 'from tactile_sim.testing import free_port; print(free_port())')
+  port=$(/usr/bin/python3 -c 'from tactile_regrasp_common.testing import free_port; print(free_port())')
   export ROS_MASTER_URI="http://127.0.0.1:$port"
   roslaunch -p "$port" "$@" >"$log" 2>&1 &
   own_master_launch_pid=$!

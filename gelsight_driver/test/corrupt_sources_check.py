@@ -18,7 +18,7 @@ import numpy as np
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticStatus
-from tactile_sim.testing import free_port, wait_for
+from tactile_regrasp_common.testing import free_port, wait_for
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from gelsight_test_tools import Node, Recorder  # noqa: E402

@@ -10,7 +10,7 @@ import cv2
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticStatus
-from tactile_sim.testing import wait_for
+from tactile_regrasp_common.testing import wait_for
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from gelsight_test_tools import Recorder, load_nodelet, make_video, unload_nodelet  # noqa: E402

@@ -49,7 +49,8 @@ from wsg_50_common.srv import Move
 
 from regrasp_actions import geometry, trajectory
 from regrasp_actions.ur5e_kinematics import JOINT_NAMES, Ur5eKinematics
-from tactile_sim.testing import wait_for
+from tactile_regrasp_common import transforms
+from tactile_regrasp_common.testing import wait_for
 
 PHASES = ('APPROACH', 'DESCEND', 'CLOSE', 'SETTLE', 'LIFT', 'HOLD', 'PLACE', 'RELEASE', 'RETREAT')
 CAUSE = {'cancel': 'preempted', 'gripper': 'gripper driver lost', 'arm': 'arm driver lost',
@@ -88,7 +89,7 @@ class World(object):
             # The lowest corner of the bar: its centre minus the half extents along the rotated axes. A bar
             # turned in the fingers touches the table with its low end while its centre is still up.
             q = msg.pose.orientation
-            r = geometry.quaternion_to_matrix((q.x, q.y, q.z, q.w))
+            r = transforms.quaternion_to_matrix((q.x, q.y, q.z, q.w))
             self.z = msg.pose.position.z - float(np.abs(r[2, :]).dot(self.half))
             if self.table_z is None:   # the first pose: lying flat on the table
                 self.table_z = self.z

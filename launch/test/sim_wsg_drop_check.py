@@ -16,7 +16,7 @@ import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped
-from regrasp_actions import geometry
+from tactile_regrasp_common import transforms
 from tactile_regrasp_msgs.msg import RegraspAction, RegraspGoal
 from std_srvs.srv import SetBool
 
@@ -38,7 +38,7 @@ class WsgDropCheck(unittest.TestCase):
 
     def _on_pose(self, msg):
         q = msg.pose.orientation
-        r = geometry.quaternion_to_matrix((q.x, q.y, q.z, q.w))
+        r = transforms.quaternion_to_matrix((q.x, q.y, q.z, q.w))
         z = msg.pose.position.z - float(np.abs(r[2, :]).dot(self.half))
         with self.lock:
             if self.rest is None:

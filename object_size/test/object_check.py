@@ -27,13 +27,13 @@ import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from tactile_regrasp_msgs.msg import ObjectDimensions
-from tactile_sim.testing import wait_for
+from tactile_regrasp_common import transforms
+from tactile_regrasp_common.testing import wait_for
 
 
 def yaw_of(q):
-    """Yaw of the x axis of quaternion q (x, y, z, w) in the xy plane."""
-    x, y, z, w = q.x, q.y, q.z, q.w
-    return math.atan2(2 * (x * y + z * w), 1 - 2 * (y * y + z * z))
+    """Yaw of the x axis of a geometry_msgs/Quaternion in the xy plane."""
+    return transforms.yaw_of((q.x, q.y, q.z, q.w))
 
 
 class ObjectCheck(unittest.TestCase):

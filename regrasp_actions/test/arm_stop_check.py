@@ -12,7 +12,7 @@ import rospy
 import rostest
 
 from regrasp_actions.arm import UR5eArm
-from tactile_sim.testing import wait_for
+from tactile_regrasp_common.testing import wait_for
 
 LIFT_SPEED = 0.02   # m/s, the server's lift_speed
 

@@ -23,7 +23,7 @@ from wsg_50_common.msg import Status
 
 from regrasp_actions import geometry
 from regrasp_actions.ur5e_kinematics import JOINT_NAMES, Ur5eKinematics
-from tactile_sim.testing import wait_for
+from tactile_regrasp_common.testing import wait_for
 
 GRASP_Z = 0.3379        # m, the object's centre = the TCP at the grasp (grasp_height 0)
 CENTRE = (0.4919, 0.1333, GRASP_Z)

@@ -27,6 +27,7 @@ from wsg_50_common.msg import Status
 
 from regrasp_actions import geometry
 from regrasp_actions.ur5e_kinematics import JOINT_NAMES, T_BASE_LINK_BASE, Ur5eKinematics
+from tactile_regrasp_common import transforms
 
 
 class ScriptedWorld(object):
@@ -171,7 +172,7 @@ class ScriptedWorld(object):
         pose[:3, :3], pose[:3, 3] = self.rotation, self.centre
         if self.object_frame == 'base':
             pose = T_BASE_LINK_BASE.T.dot(pose)
-        position, q = geometry.matrix_to_pose(pose)
+        position, q = transforms.matrix_to_pose(pose)
         msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = [float(v) for v in position]
         msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z, msg.pose.orientation.w = [
             float(v) for v in q]

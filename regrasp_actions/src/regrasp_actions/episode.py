@@ -62,6 +62,7 @@ import numpy as np
 
 from regrasp_actions import geometry
 from regrasp_actions.policy import POLICIES, censored, make_policy
+from tactile_regrasp_common import transforms
 
 PHASES = ('APPROACH', 'DESCEND', 'CLOSE', 'SETTLE', 'LIFT', 'HOLD', 'PLACE', 'RELEASE', 'RETREAT')
 
@@ -340,13 +341,13 @@ class RegraspEpisode(object):
         if target.max_attempts < 1:
             raise RegraspError('max_attempts is %r; it must be >= 1' % (target.max_attempts,))
         try:
-            geometry.horizontal_axis(geometry.quaternion_to_matrix(target.quaternion))
+            geometry.horizontal_axis(transforms.quaternion_to_matrix(target.quaternion))
         except ValueError as error:
             raise RegraspError('bad object pose: %s' % error)
 
     def _sign(self, target):
         grasp = self._grasp_pose(target)
-        axis = geometry.horizontal_axis(geometry.quaternion_to_matrix(target.quaternion))
+        axis = geometry.horizontal_axis(transforms.quaternion_to_matrix(target.quaternion))
         try:
             sign = target.direction_sign(grasp, axis)
         except ValueError as error:

@@ -16,6 +16,8 @@ import math
 
 import numpy as np
 
+from tactile_regrasp_common.transforms import quaternion_to_matrix
+
 UP = (0.0, 0.0, 1.0)
 GRAVITY_DIRECTION = (0.0, 0.0, -1.0)
 
@@ -35,66 +37,6 @@ def _unit(vector, what):
     if norm < 1e-12:
         raise ValueError('%s has zero length' % what)
     return v / norm
-
-
-def quaternion_to_matrix(quaternion):
-    """3x3 rotation matrix of a quaternion (x, y, z, w); it is normalised first (zero raises ValueError)."""
-    x, y, z, w = _unit(_finite(quaternion, 'quaternion', 4), 'quaternion')
-    return np.array([
-        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
-        [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
-        [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)],
-    ])
-
-
-def matrix_to_quaternion(matrix):
-    """Unit quaternion (x, y, z, w), w >= 0, of the rotation part of a 3x3 or 4x4 matrix (Shepperd's method)."""
-    r = _finite(matrix, 'matrix')[:3, :3]
-    trace = r[0, 0] + r[1, 1] + r[2, 2]
-    if trace > 0.0:
-        s = 2.0 * math.sqrt(trace + 1.0)
-        q = [(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, 0.25 * s]
-    else:
-        i = int(np.argmax([r[0, 0], r[1, 1], r[2, 2]]))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * math.sqrt(max(1.0 + r[i, i] - r[j, j] - r[k, k], 1e-300))
-        q = [0.0, 0.0, 0.0, (r[k, j] - r[j, k]) / s]
-        q[i] = 0.25 * s
-        q[j] = (r[j, i] + r[i, j]) / s
-        q[k] = (r[k, i] + r[i, k]) / s
-    q = np.array(q)
-    q /= np.linalg.norm(q)
-    return -q if q[3] < 0.0 else q
-
-
-def pose_matrix(position, quaternion):
-    """4x4 pose from a position (3) and a quaternion (x, y, z, w)."""
-    t = np.eye(4)
-    t[:3, :3] = quaternion_to_matrix(quaternion)
-    t[:3, 3] = _finite(position, 'position', 3)
-    return t
-
-
-def matrix_to_pose(matrix):
-    """(position (3,), quaternion (x, y, z, w)) of a 4x4 pose."""
-    m = _finite(matrix, 'matrix')
-    return m[:3, 3].copy(), matrix_to_quaternion(m)
-
-
-def quaternion_slerp(q0, q1, fraction):
-    """Spherical linear interpolation between unit quaternions (x, y, z, w), along the shorter arc."""
-    a = _unit(q0, 'q0')
-    b = _unit(q1, 'q1')
-    dot = float(np.dot(a, b))
-    if dot < 0.0:
-        b, dot = -b, -dot
-    if dot > 1.0 - 1e-12:
-        q = a + fraction * (b - a)
-        return q / np.linalg.norm(q)
-    angle = math.acos(min(1.0, dot))
-    sin = math.sin(angle)
-    q = (math.sin((1.0 - fraction) * angle) * a + math.sin(fraction * angle) * b) / sin
-    return q / np.linalg.norm(q)
 
 
 def rotation_angle(r0, r1):

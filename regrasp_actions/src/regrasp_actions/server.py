@@ -26,6 +26,7 @@ from regrasp_actions.detector import RotationMonitor
 from regrasp_actions.episode import PREEMPTED, SUCCEEDED, RegraspEpisode, Settings, Target
 from regrasp_actions.gripper import Wsg50Gripper
 from regrasp_actions.ur5e_kinematics import JOINT_NAMES
+from tactile_regrasp_common import transforms
 
 
 class ParamError(ValueError):
@@ -172,19 +173,19 @@ def read_settings():
 def transform_matrix(transform):
     """4x4 of a geometry_msgs/Transform."""
     t, q = transform.translation, transform.rotation
-    return geometry.pose_matrix((t.x, t.y, t.z), (q.x, q.y, q.z, q.w))
+    return transforms.pose_matrix((t.x, t.y, t.z), (q.x, q.y, q.z, q.w))
 
 
 def pose_to_matrix(pose):
     p, q = pose.position, pose.orientation
-    return geometry.pose_matrix((p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
+    return transforms.pose_matrix((p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
 
 
 def matrix_to_pose_stamped(matrix, frame, stamp):
     msg = PoseStamped()
     msg.header.frame_id = frame
     msg.header.stamp = stamp
-    position, q = geometry.matrix_to_pose(matrix)
+    position, q = transforms.matrix_to_pose(matrix)
     msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = [float(v) for v in position]
     msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z, msg.pose.orientation.w = [
         float(v) for v in q]
@@ -376,7 +377,7 @@ class RegraspServer(object):
             raise GoalError('bad object pose: %s' % error)
         if frame != base:
             pose_in_frame = transform_matrix(self._lookup(base, frame, 'the object pose').transform).dot(pose_in_frame)
-        position, quaternion = geometry.matrix_to_pose(pose_in_frame)
+        position, quaternion = transforms.matrix_to_pose(pose_in_frame)
         threshold = goal.rotation_threshold if goal.rotation_threshold > 0 else self.settings.rotation_threshold
         attempts = int(goal.max_attempts) if goal.max_attempts > 0 else self.settings.max_attempts
         return Target(tuple(position), tuple(quaternion), length, float(threshold), attempts,

@@ -21,35 +21,12 @@ import math
 
 import numpy as np
 
-from regrasp_actions.geometry import matrix_to_quaternion, quaternion_slerp, quaternion_to_matrix, rotation_angle
+from regrasp_actions.geometry import rotation_angle
+from tactile_regrasp_common.transforms import (matrix_to_quaternion, pose_error, quaternion_slerp,
+                                               quaternion_to_matrix, rigid_inverse, rpy_to_matrix)
+from tactile_regrasp_common.ur5e import (JOINT_NAMES, T_BASE_LINK_BASE, UR5E_DH, UR5E_JOINT_LIMITS,  # noqa: F401
+                                         dh_matrix, dh_parameters, forward_base, vector6)
 
-JOINT_NAMES = (
-    'shoulder_pan_joint',
-    'shoulder_lift_joint',
-    'elbow_joint',
-    'wrist_1_joint',
-    'wrist_2_joint',
-    'wrist_3_joint',
-)
-
-UR5E_DH = {
-    'd': (0.1625, 0.0, 0.0, 0.1333, 0.0997, 0.0996),
-    'a': (0.0, -0.425, -0.3922, 0.0, 0.0, 0.0),
-    'alpha': (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0),
-    'theta': (0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-}
-
-# ur_description's joint_limits.yaml for the UR5e: +-2 pi everywhere except the elbow (+-pi).
-UR5E_JOINT_LIMITS = ((-2 * math.pi, 2 * math.pi),) * 2 + ((-math.pi, math.pi),) + ((-2 * math.pi, 2 * math.pi),) * 3
-
-T_BASE_LINK_BASE = np.array([
-    [-1.0, 0.0, 0.0, 0.0],
-    [0.0, -1.0, 0.0, 0.0],
-    [0.0, 0.0, 1.0, 0.0],
-    [0.0, 0.0, 0.0, 1.0],
-])
-
-_SCALAR_KEYS = {'d1': ('d', 0), 'd4': ('d', 3), 'd5': ('d', 4), 'd6': ('d', 5), 'a2': ('a', 1), 'a3': ('a', 2)}
 _EPS = 1e-9
 
 
@@ -66,61 +43,11 @@ def wrap(angle):
     return (np.asarray(angle, dtype=float) + math.pi) % (2 * math.pi) - math.pi
 
 
-def _vector6(values, what):
-    try:
-        out = np.array([float(v) for v in values], dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError('%s must be a list of 6 numbers, got %r' % (what, values))
-    if out.shape != (6,):
-        raise ValueError('%s must have 6 entries, got %d' % (what, out.size))
-    if not np.all(np.isfinite(out)):
-        raise ValueError('%s must be finite, got %s' % (what, out.tolist()))
-    return out
-
-
 def _pose(matrix, what='pose'):
     t = np.asarray(matrix, dtype=float)
     if t.shape != (4, 4) or not np.all(np.isfinite(t)):
         raise ValueError('%s must be a finite 4x4 matrix' % what)
     return t
-
-
-def dh_matrix(theta, d, a, alpha):
-    """Standard DH link transform Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)."""
-    ct, st = math.cos(theta), math.sin(theta)
-    ca, sa = math.cos(alpha), math.sin(alpha)
-    return np.array([
-        [ct, -st * ca, st * sa, a * ct],
-        [st, ct * ca, -ct * sa, a * st],
-        [0.0, sa, ca, d],
-        [0.0, 0.0, 0.0, 1.0],
-    ])
-
-
-def _rigid_inverse(t):
-    out = np.eye(4)
-    out[:3, :3] = t[:3, :3].T
-    out[:3, 3] = -t[:3, :3].T.dot(t[:3, 3])
-    return out
-
-
-def pose_error(t_actual, t_target):
-    """6-vector (position error, rotation error as a rotation vector), both in the base frame, target - actual."""
-    dp = t_target[:3, 3] - t_actual[:3, 3]
-    r = t_target[:3, :3].dot(t_actual[:3, :3].T)
-    angle = math.acos(max(-1.0, min(1.0, (np.trace(r) - 1.0) / 2.0)))
-    v = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-    if angle < 1e-9:
-        w = 0.5 * v
-    elif angle > math.pi - 1e-6:
-        # Near a half turn: the axis from the symmetric part.
-        m = (r + np.eye(3)) / 2.0
-        axis = m[:, int(np.argmax(np.diag(m)))]
-        axis = axis / np.linalg.norm(axis)
-        w = angle * axis
-    else:
-        w = angle / (2.0 * math.sin(angle)) * v
-    return np.concatenate([dp, w])
 
 
 class Ur5eKinematics(object):
@@ -133,28 +60,9 @@ class Ur5eKinematics(object):
     ``tolerance``: residual (m, and rad) under which an IK solution counts as exact.
     """
 
-    KEYS = ('d', 'a', 'alpha', 'theta')
-
     def __init__(self, dh=None, joint_limits=None, tolerance=1e-9):
-        params = {key: np.array(UR5E_DH[key], dtype=float) for key in self.KEYS}
-        if dh:
-            if not isinstance(dh, dict):
-                raise ValueError('dh must be a dict of d/a/alpha/theta lists, got %r' % (dh,))
-            for key, values in dh.items():
-                if key == 'hash':
-                    continue
-                if key in self.KEYS:
-                    params[key] = _vector6(values, 'dh %s' % key)
-                elif key in _SCALAR_KEYS:
-                    name, index = _SCALAR_KEYS[key]
-                    value = float(values)
-                    if not math.isfinite(value):
-                        raise ValueError('dh %s must be finite, got %r' % (key, values))
-                    params[name][index] = value
-                else:
-                    raise ValueError('unknown dh key %r (expected %s or %s)'
-                                     % (key, ', '.join(self.KEYS), ', '.join(sorted(_SCALAR_KEYS))))
-        self.d, self.a, self.alpha, self.theta = params['d'], params['a'], params['alpha'], params['theta']
+        self.params = dh_parameters(dh, 'dh')
+        self.d, self.a, self.alpha, self.theta = (self.params[key] for key in ('d', 'a', 'alpha', 'theta'))
         limits = UR5E_JOINT_LIMITS if joint_limits is None else joint_limits
         self.joint_limits = np.array(limits, dtype=float).reshape(6, 2)
         self.tolerance = float(tolerance)
@@ -171,11 +79,7 @@ class Ur5eKinematics(object):
 
     def forward_base(self, q):
         """4x4 pose of tool0 in `base` (the DH base frame)."""
-        q = _vector6(q, 'q')
-        t = np.eye(4)
-        for i in range(6):
-            t = t.dot(self._link(i, q[i]))
-        return t
+        return forward_base(self.params, q)
 
     def forward(self, q):
         """4x4 pose of tool0 in `base_link` for joint vector q (controller order, rad)."""
@@ -183,7 +87,7 @@ class Ur5eKinematics(object):
 
     def jacobian(self, q):
         """6x6 geometric Jacobian in base_link (linear velocity of tool0's origin; angular velocity)."""
-        q = _vector6(q, 'q')
+        q = vector6(q, 'q')
         t = T_BASE_LINK_BASE.copy()
         origins, axes = [], []
         for i in range(6):
@@ -229,7 +133,7 @@ class Ur5eKinematics(object):
                 t01 = dh_matrix(theta1, d1, 0.0, math.pi / 2)
                 t45 = dh_matrix(theta5, d5, 0.0, -math.pi / 2)
                 t56 = dh_matrix(theta6, d6, 0.0, 0.0)
-                t14 = _rigid_inverse(t01).dot(t06).dot(_rigid_inverse(t45.dot(t56)))
+                t14 = rigid_inverse(t01).dot(t06).dot(rigid_inverse(t45.dot(t56)))
                 x, y = t14[0, 3], t14[1, 3]
                 c3 = (x * x + y * y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3)
                 if abs(c3) > 1.0 + 1e-9:
@@ -264,9 +168,9 @@ class Ur5eKinematics(object):
         workspace, singular configurations) are returned once.
         """
         target = _pose(pose)
-        ref = None if q_ref is None else _vector6(q_ref, 'q_ref')
+        ref = None if q_ref is None else vector6(q_ref, 'q_ref')
         wrist3 = 0.0 if ref is None else ref[5] + self.theta[5]
-        t06 = _rigid_inverse(T_BASE_LINK_BASE).dot(target)
+        t06 = rigid_inverse(T_BASE_LINK_BASE).dot(target)
         found = []
         for theta in self._closed_form(t06, wrist3):
             q = wrap(theta - self.theta)
@@ -288,8 +192,8 @@ class Ur5eKinematics(object):
 
         None when some joint has no equivalent inside its limits.
         """
-        q = _vector6(q, 'q')
-        ref = _vector6(q_ref, 'q_ref')
+        q = vector6(q, 'q')
+        ref = vector6(q_ref, 'q_ref')
         out = np.empty(6)
         for i in range(6):
             low, high = self.joint_limits[i]
@@ -307,8 +211,8 @@ class Ur5eKinematics(object):
 
     def nearest(self, pose, q_ref, weights=None):
         """The IK solution nearest q_ref (weighted Euclidean joint distance after unwrapping), or None."""
-        ref = _vector6(q_ref, 'q_ref')
-        w = np.ones(6) if weights is None else _vector6(weights, 'weights')
+        ref = vector6(q_ref, 'q_ref')
+        w = np.ones(6) if weights is None else vector6(weights, 'weights')
         solutions = self.inverse(pose, q_ref=ref)
         if not solutions:
             return None
@@ -327,7 +231,7 @@ class Ur5eKinematics(object):
         rad between two samples (a singularity or a configuration change on the way). Raises ValueError when
         the line needs more than ``max_samples`` samples (LineTooLong: longer than any line within reach).
         """
-        q0 = _vector6(q_start, 'q_start')
+        q0 = vector6(q_start, 'q_start')
         goal = _pose(pose_goal, 'pose_goal')
         if not (step > 0 and max_joint_step > 0 and rotation_step > 0):
             raise ValueError('step, max_joint_step and rotation_step must be > 0')
@@ -367,14 +271,6 @@ class Ur5eKinematics(object):
 URDF_JOINTS = ('shoulder', 'upper_arm', 'forearm', 'wrist_1', 'wrist_2', 'wrist_3')
 
 
-def _rpy_matrix(roll, pitch, yaw):
-    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw),
-                              math.sin(yaw))
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
 def dh_from_joint_origins(kinematics, tolerance=1e-6):
     """DH dict (d, a, alpha, theta) from ur_description's `default_kinematics.yaml` / ur_calibration format.
 
@@ -394,7 +290,7 @@ def dh_from_joint_origins(kinematics, tolerance=1e-6):
             x, y, z, roll, pitch, yaw = [float(joint[k]) for k in ('x', 'y', 'z', 'roll', 'pitch', 'yaw')]
         except (KeyError, TypeError, ValueError):
             raise ValueError('kinematics/%s needs numbers x, y, z, roll, pitch, yaw, got %r' % (name, joint))
-        r = _rpy_matrix(roll, pitch, yaw)
+        r = rpy_to_matrix(roll, pitch, yaw)
         al = math.atan2(-r[1, 2], r[2, 2])
         th = math.atan2(-r[0, 1], r[0, 0])
         dd = -math.sin(al) * y + math.cos(al) * z

@@ -1,14 +1,15 @@
-"""Grasp geometry: quaternions, the top-down grasp pose, and the sensor-to-axis direction sign."""
+"""Grasp geometry: the top-down grasp pose, and the sensor-to-axis direction sign."""
 import math
 import unittest
 
 import numpy as np
 
 from regrasp_actions import geometry as g
+from tactile_regrasp_common import transforms as tf
 
 
 def yaw_quaternion(yaw):
-    return np.array([0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)])
+    return tf.rpy_to_quaternion(0.0, 0.0, yaw)
 
 
 def rot_z(yaw):
@@ -16,33 +17,9 @@ def rot_z(yaw):
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-class QuaternionTest(unittest.TestCase):
+class RotationAngleTest(unittest.TestCase):
 
-    def test_round_trip_over_random_rotations(self):
-        rng = np.random.default_rng(0)
-        for _ in range(500):
-            q = rng.normal(size=4)
-            q /= np.linalg.norm(q)
-            r = g.quaternion_to_matrix(q)
-            np.testing.assert_allclose(r.dot(r.T), np.eye(3), atol=1e-12)
-            self.assertAlmostEqual(np.linalg.det(r), 1.0)
-            back = g.matrix_to_quaternion(r)
-            np.testing.assert_allclose(back, q if q[3] >= 0 else -q, atol=1e-12)
-
-    def test_half_turns_and_known_values(self):
-        np.testing.assert_allclose(g.quaternion_to_matrix([0, 0, 0, 1]), np.eye(3))
-        np.testing.assert_allclose(g.quaternion_to_matrix(yaw_quaternion(math.pi / 2)), rot_z(math.pi / 2), atol=1e-15)
-        for r in (np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0])):
-            np.testing.assert_allclose(g.quaternion_to_matrix(g.matrix_to_quaternion(r)), r, atol=1e-12)
-        with self.assertRaises(ValueError):
-            g.quaternion_to_matrix([0, 0, 0, 0])
-
-    def test_slerp_halfway(self):
-        q = g.quaternion_slerp(yaw_quaternion(0.0), yaw_quaternion(1.0), 0.5)
-        np.testing.assert_allclose(q, yaw_quaternion(0.5), atol=1e-12)
-        # The shorter way round: -q1 is the same rotation.
-        q = g.quaternion_slerp(yaw_quaternion(0.0), -yaw_quaternion(1.0), 0.25)
-        np.testing.assert_allclose(q, yaw_quaternion(0.25), atol=1e-12)
+    def test_angle_between_two_yaws(self):
         self.assertAlmostEqual(g.rotation_angle(rot_z(0.2), rot_z(-0.3)), 0.5)
 
 
@@ -80,12 +57,12 @@ class GraspPoseTest(unittest.TestCase):
             self.assertLessEqual(g.rotation_angle(pose[:3, :3], current), g.rotation_angle(other, current) + 1e-9)
 
     def test_tilted_object_axis_is_flattened_and_vertical_axis_refused(self):
-        tilt = g.matrix_to_quaternion(np.array([[math.cos(0.2), 0, -math.sin(0.2)], [0, 1, 0],
+        tilt = tf.matrix_to_quaternion(np.array([[math.cos(0.2), 0, -math.sin(0.2)], [0, 1, 0],
                                                 [math.sin(0.2), 0, math.cos(0.2)]]))
         pose = g.grasp_pose([0.5, 0, 0.02], tilt, 0.0)
         np.testing.assert_allclose(pose[:3, 2], [0, 0, -1], atol=1e-12)
         self.assertAlmostEqual(float(np.dot(pose[:3, 1], [1, 0, 0])), 0.0)
-        vertical = g.matrix_to_quaternion(np.array([[0, 0, -1], [0, 1, 0], [1, 0, 0]], dtype=float))
+        vertical = tf.matrix_to_quaternion(np.array([[0, 0, -1], [0, 1, 0], [1, 0, 0]], dtype=float))
         with self.assertRaises(ValueError):
             g.grasp_pose([0.5, 0, 0.02], vertical, 0.0)
 
@@ -94,12 +71,6 @@ class GraspPoseTest(unittest.TestCase):
         up = g.approach_pose(pose, 0.1)
         np.testing.assert_allclose(up[:3, :3], pose[:3, :3])
         np.testing.assert_allclose(up[:3, 3] - pose[:3, 3], [0, 0, 0.1])
-
-    def test_pose_matrix_round_trip(self):
-        q = g.matrix_to_quaternion(rot_z(0.7))
-        p, back = g.matrix_to_pose(g.pose_matrix([1, 2, 3], q))
-        np.testing.assert_allclose(p, [1, 2, 3])
-        np.testing.assert_allclose(back, q)
 
 
 class DirectionSignTest(unittest.TestCase):

@@ -1,16 +1,11 @@
-"""UR5e kinematics: FK agrees with ur_description and the simulated UR, IK inverts FK, lines are straight."""
+"""UR5e kinematics: FK at known poses, IK inverts FK, lines are straight."""
 import math
-import os
-import sys
 import unittest
 
 import numpy as np
 
-from regrasp_actions.geometry import matrix_to_quaternion, quaternion_slerp, quaternion_to_matrix
+from tactile_regrasp_common.transforms import matrix_to_quaternion, quaternion_slerp, quaternion_to_matrix
 from regrasp_actions.ur5e_kinematics import KinematicsError, Ur5eKinematics, wrap
-
-TACTILE_SIM_SRC = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', '..', 'src', 'tactile_sim',
-                               'src')
 
 
 def random_joints(rng, n):
@@ -31,23 +26,15 @@ class ForwardTest(unittest.TestCase):
         t = Ur5eKinematics().forward(np.zeros(6))
         np.testing.assert_allclose(t[:3, 3], [0.425 + 0.3922, 0.1333 + 0.0996, 0.1625 - 0.0997], atol=1e-12)
 
-    def test_agrees_with_tactile_sim(self):
-        sys.path.insert(0, os.path.abspath(TACTILE_SIM_SRC))
-        try:
-            from tactile_sim.ur5e import UR5eKinematics
-        except ImportError:
-            raise unittest.SkipTest('tactile_sim is not available at %s' % TACTILE_SIM_SRC)
-        finally:
-            sys.path.pop(0)
-        rng = np.random.default_rng(5)
-        ours, sim = Ur5eKinematics(), UR5eKinematics()
-        for q in random_joints(rng, 200):
-            np.testing.assert_allclose(ours.forward(q), sim.forward_base_link(q), atol=1e-12)
-            np.testing.assert_allclose(ours.forward_base(q), sim.forward(q), atol=1e-12)
+    def test_calibrated_offsets_move_the_tool(self):
+        # The table itself is checked against ur_description's URDF chain in tactile_regrasp_common; here, a
+        # calibration's offsets reach the forward kinematics (and the base_link turn is applied once).
         dh = {'d': [0.1626, 0.0001, -0.0002, 0.1334, 0.0996, 0.0997], 'theta': [0.001, -0.002, 0.0, 0.003, 0, 0]}
-        for q in random_joints(rng, 20):
-            np.testing.assert_allclose(Ur5eKinematics(dh).forward(q), UR5eKinematics(dh).forward_base_link(q),
-                                       atol=1e-12)
+        q = np.array([0.3, -1.2, 1.4, -1.7, -1.5, 0.4])
+        nominal, calibrated = Ur5eKinematics(), Ur5eKinematics(dh)
+        moved = np.linalg.norm(calibrated.forward(q)[:3, 3] - nominal.forward(q)[:3, 3])
+        self.assertTrue(1e-4 < moved < 1e-2, moved)
+        np.testing.assert_allclose(nominal.forward(q)[:2, 3], -nominal.forward_base(q)[:2, 3], atol=1e-12)
 
     def test_jacobian_matches_finite_differences(self):
         k = Ur5eKinematics()

@@ -15,28 +15,12 @@ import rostest
 import tf2_ros
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import PointCloud2, PointField
-from tactile_sim.testing import wait_for
+from tactile_regrasp_common.testing import wait_for
+from tactile_regrasp_common.transforms import quaternion_to_matrix, rpy_to_matrix
 
 WIDTH, HEIGHT = 640, 576
 ABOVE_TABLE = 0.01      # m: object points are this far above the table plane
 LENGTH_TOL = 0.01       # m
-
-
-def rotation_from_rpy(roll, pitch, yaw):
-    """Rz(yaw) Ry(pitch) Rx(roll), built from the elementary rotations."""
-    cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), \
-        math.sin(yaw)
-    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
-    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
-    return rz @ ry @ rx
-
-
-def rotation_from_quaternion(q):
-    x, y, z, w = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 def cloud_xyz_rgb(msg):
@@ -87,7 +71,7 @@ class FakeKinectCheck(unittest.TestCase):
     def camera_transform(self):
         tf = self.tf_buffer.lookup_transform('base_link', 'depth_camera_link', rospy.Time(0), rospy.Duration(10.0))
         t, q = tf.transform.translation, tf.transform.rotation
-        return np.array([t.x, t.y, t.z]), rotation_from_quaternion((q.x, q.y, q.z, q.w))
+        return np.array([t.x, t.y, t.z]), quaternion_to_matrix((q.x, q.y, q.z, q.w))
 
     def object_points(self, msg):
         """Object points in base_link: above the table by > 1 cm, isolated noise pixels dropped."""
@@ -134,7 +118,7 @@ class FakeKinectCheck(unittest.TestCase):
         p = {name: rospy.get_param(self.driver + '/camera_' + name) for name in
              ('x', 'y', 'z', 'roll', 'pitch', 'yaw')}
         np.testing.assert_allclose(t, [p['x'], p['y'], p['z']], atol=1e-6)
-        np.testing.assert_allclose(rot, rotation_from_rpy(p['roll'], p['pitch'], p['yaw']), atol=1e-6)
+        np.testing.assert_allclose(rot, rpy_to_matrix(p['roll'], p['pitch'], p['yaw']), atol=1e-6)
 
     def test_3_object_spans_its_length(self):
         obj = rospy.get_param('/tactile_sim/object')

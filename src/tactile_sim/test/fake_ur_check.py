@@ -16,7 +16,8 @@ from std_msgs.msg import Bool
 from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import JointTrajectoryPoint
 
-from tactile_sim import testing, ur5e
+from tactile_regrasp_common import testing, transforms
+from tactile_sim import ur5e
 
 ACTION = '/scaled_pos_joint_traj_controller/follow_joint_trajectory'
 DRIVER = '/fake_ur_driver'
@@ -187,7 +188,7 @@ class FakeURTest(unittest.TestCase):
             t = tool.transform.translation
             np.testing.assert_allclose([t.x, t.y, t.z], expected[:3, 3], atol=1e-4)
             r = tool.transform.rotation
-            q_expected = ur5e.matrix_to_quaternion(expected)
+            q_expected = transforms.matrix_to_quaternion(expected)
             self.assertGreater(abs(np.dot([r.x, r.y, r.z, r.w], q_expected)), 1.0 - 1e-8)
             controller = self.tf_buffer.lookup_transform('base', 'tool0_controller', msg.header.stamp,
                                                          rospy.Duration(2.0))

@@ -11,7 +11,7 @@ from std_msgs.msg import Bool, Float32
 from std_srvs.srv import Empty, Trigger
 from wsg_50_common.msg import Status
 from wsg_50_common.srv import Conf, Incr, Move
-from tactile_sim.testing import wait_for
+from tactile_regrasp_common.testing import wait_for
 
 NS = '/wsg_50_driver/'
 OBJECT_TOPIC = '/tactile_sim/object_between_fingers'

@@ -21,7 +21,8 @@ from wsg_50_common.msg import Status
 from wsg_50_common.srv import Move
 
 from tactile_sim.ur5e import JOINT_NAMES, UR5eKinematics
-from tactile_sim.testing import wait_for
+from tactile_regrasp_common import transforms
+from tactile_regrasp_common.testing import wait_for
 
 ACTION = '/scaled_pos_joint_traj_controller/follow_joint_trajectory'
 TABLE = 0.3229
@@ -32,20 +33,9 @@ FPS = 25.0
 KIN = UR5eKinematics()
 
 
-def quaternion_matrix(q):
-    x, y, z, w = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
 def pose_error(target, q):
-    """6-vector: position error and (small-angle) orientation error of tool0 at q towards target."""
-    t = KIN.forward_base_link(q)
-    dp = target[:3, 3] - t[:3, 3]
-    r = target[:3, :3].dot(t[:3, :3].T)
-    dr = 0.5 * np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-    return np.concatenate([dp, dr])
+    """6-vector: position and orientation (rotation vector) error of tool0 at q towards target."""
+    return transforms.pose_error(KIN.forward_base_link(q), target)
 
 
 def solve_ik(target, q0, iterations=200, damping=1e-3):
@@ -160,7 +150,7 @@ class SimWorldTest(unittest.TestCase):
     def object_pose(self):
         msg = self.get('pose')
         p, o = msg.pose.position, msg.pose.orientation
-        return np.array([p.x, p.y, p.z]), quaternion_matrix([o.x, o.y, o.z, o.w])
+        return np.array([p.x, p.y, p.z]), transforms.quaternion_to_matrix([o.x, o.y, o.z, o.w])
 
     def test_1_gelsight_stream(self):
         self.wait_for(lambda: len(self.image_times) > 5, 20.0, 'GelSight frames')

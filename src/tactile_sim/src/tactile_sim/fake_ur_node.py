@@ -62,6 +62,7 @@ from std_msgs.msg import Bool, Float64, String
 from std_srvs.srv import SetBool, SetBoolResponse, Trigger, TriggerResponse
 from trajectory_msgs.msg import JointTrajectoryPoint
 
+from tactile_regrasp_common import transforms
 from tactile_sim import ur5e
 
 ACTION_NAME = '/scaled_pos_joint_traj_controller/follow_joint_trajectory'
@@ -78,7 +79,7 @@ def _transform(parent, child, matrix, stamp):
     msg.header.frame_id = parent
     msg.child_frame_id = child
     msg.transform.translation.x, msg.transform.translation.y, msg.transform.translation.z = matrix[:3, 3]
-    q = ur5e.matrix_to_quaternion(matrix)
+    q = transforms.matrix_to_quaternion(matrix)
     msg.transform.rotation.x, msg.transform.rotation.y, msg.transform.rotation.z, msg.transform.rotation.w = q
     return msg
 

@@ -51,7 +51,8 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from tactile_sim.ur5e import matrix_to_quaternion
+from tactile_regrasp_common.transforms import (matrix_to_quaternion, quaternion_to_matrix, rpy_to_matrix,
+                                               rpy_to_quaternion)
 
 SHAPES = ('box', 'cylinder', 'bar')
 
@@ -72,28 +73,6 @@ DEFAULT_CAMERA_HEIGHT = 1.0   # m above the table top
 
 # Keeps ray directions away from exact zeros in the slab divisions (no 0 * inf = nan).
 _TINY = 1e-12
-
-
-def rpy_to_matrix(roll, pitch, yaw):
-    """Rotation matrix R = Rz(yaw) Ry(pitch) Rx(roll) (fixed axes x, y, z; the tf / URDF convention)."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
-def quaternion_to_matrix(q):
-    """Rotation matrix of a quaternion (x, y, z, w); normalises it. Raises ValueError for a zero one."""
-    x, y, z, w = (float(v) for v in q)
-    n = math.sqrt(x * x + y * y + z * z + w * w)
-    if not n > 1e-9 or not math.isfinite(n):
-        raise ValueError('quaternion %r has no direction (norm %g)' % (tuple(q), n))
-    x, y, z, w = x / n, y / n, z / n, w / n
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 def _finite(name, value):
@@ -669,6 +648,6 @@ def object_truth(scene):
     else:
         rise = abs(rot[2, 0]) * hl + abs(rot[2, 1]) * hw + abs(rot[2, 2]) * hh
     height = centre[2] + rise - table.height
-    quaternion = np.array([0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)])
+    quaternion = rpy_to_quaternion(0.0, 0.0, yaw)
     return ObjectTruth(length=length, width=width, height=height, centre=centre, axis=horizontal, yaw=yaw,
                        quaternion=quaternion, table_plane=table.plane)

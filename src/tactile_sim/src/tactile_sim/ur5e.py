@@ -20,14 +20,9 @@ import math
 
 import numpy as np
 
-JOINT_NAMES = (
-    'shoulder_pan_joint',
-    'shoulder_lift_joint',
-    'elbow_joint',
-    'wrist_1_joint',
-    'wrist_2_joint',
-    'wrist_3_joint',
-)
+from tactile_regrasp_common.ur5e import (JOINT_NAMES, T_BASE_LINK_BASE, UR5E_MAX_JOINT_SPEED,  # noqa: F401
+                                         dh_parameters, forward_base, link_transforms, vector6)
+
 JOINT_STATES_ORDER = tuple(sorted(JOINT_NAMES))
 """Order of /joint_states from the real driver: elbow, shoulder_lift, shoulder_pan, wrist_1..3."""
 
@@ -39,74 +34,8 @@ OLD_HEADER_TIMESTAMP = -3
 PATH_TOLERANCE_VIOLATED = -4
 GOAL_TOLERANCE_VIOLATED = -5
 
-# The UR5e's joint speed limit, 180 deg/s = pi rad/s for all six joints: ur_description's
-# config/ur5e/joint_limits.yaml (ros-industrial/universal_robot, Universal_Robots_ROS_Description).
-UR5E_MAX_JOINT_SPEED = (math.pi,) * 6
 # Relative excess over a limit that still passes (rounding in the sender's arithmetic).
 LIMIT_TOLERANCE = 1e-6
-
-# UR5e nominal DH parameters (ur_description default_kinematics / Universal Robots' DH table).
-UR5E_DH = {
-    'd': (0.1625, 0.0, 0.0, 0.1333, 0.0997, 0.0996),
-    'a': (0.0, -0.425, -0.3922, 0.0, 0.0, 0.0),
-    'alpha': (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0),
-    'theta': (0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-}
-
-# base_link -> base: a half turn about z (ur_description's `base_link-base_fixed_joint`).
-T_BASE_LINK_BASE = np.array([
-    [-1.0, 0.0, 0.0, 0.0],
-    [0.0, -1.0, 0.0, 0.0],
-    [0.0, 0.0, 1.0, 0.0],
-    [0.0, 0.0, 0.0, 1.0],
-])
-
-
-def _vector6(values, what):
-    """`values` as 6 finite floats, or ValueError naming `what`."""
-    try:
-        out = np.array([float(v) for v in values], dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError('%s must be a list of 6 numbers, got %r' % (what, values))
-    if out.shape != (6,):
-        raise ValueError('%s must have 6 entries, got %d' % (what, out.size))
-    if not np.all(np.isfinite(out)):
-        raise ValueError('%s must be finite, got %s' % (what, out.tolist()))
-    return out
-
-
-def dh_matrix(theta, d, a, alpha):
-    """Standard DH link transform Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)."""
-    ct, st = math.cos(theta), math.sin(theta)
-    ca, sa = math.cos(alpha), math.sin(alpha)
-    return np.array([
-        [ct, -st * ca, st * sa, a * ct],
-        [st, ct * ca, -ct * sa, a * st],
-        [0.0, sa, ca, d],
-        [0.0, 0.0, 0.0, 1.0],
-    ])
-
-
-def matrix_to_quaternion(matrix):
-    """Unit quaternion (x, y, z, w) of the rotation part of a 3x3 or 4x4 matrix, w >= 0."""
-    r = np.asarray(matrix, dtype=float)[:3, :3]
-    trace = r[0, 0] + r[1, 1] + r[2, 2]
-    if trace > 0.0:
-        s = 2.0 * math.sqrt(trace + 1.0)
-        q = [(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, 0.25 * s]
-    else:
-        i = int(np.argmax([r[0, 0], r[1, 1], r[2, 2]]))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * math.sqrt(max(1.0 + r[i, i] - r[j, j] - r[k, k], 0.0))
-        q = [0.0, 0.0, 0.0, (r[k, j] - r[j, k]) / s]
-        q[i] = 0.25 * s
-        q[j] = (r[j, i] + r[i, j]) / s
-        q[k] = (r[k, i] + r[i, k]) / s
-    q = np.array(q)
-    q /= np.linalg.norm(q)
-    if q[3] < 0.0:
-        q = -q
-    return q
 
 
 class UR5eKinematics(object):
@@ -117,36 +46,16 @@ class UR5eKinematics(object):
     calibration YAML. A `hash` key (as calibration files carry) is ignored; other keys are an error.
     """
 
-    KEYS = ('d', 'a', 'alpha', 'theta')
-
     def __init__(self, overrides=None):
-        params = {key: np.array(UR5E_DH[key], dtype=float) for key in self.KEYS}
-        if overrides:
-            if not isinstance(overrides, dict):
-                raise ValueError('kinematics overrides must be a dict of d/a/alpha/theta lists, got %r'
-                                 % (overrides,))
-            for key, values in overrides.items():
-                if key == 'hash':
-                    continue
-                if key not in self.KEYS:
-                    raise ValueError('unknown kinematics key %r (expected %s)' % (key, ', '.join(self.KEYS)))
-                params[key] = _vector6(values, 'kinematics %s' % key)
-        self.d = params['d']
-        self.a = params['a']
-        self.alpha = params['alpha']
-        self.theta_offset = params['theta']
+        self.params = dh_parameters(overrides, 'kinematics')
 
     def link_transforms(self, q):
         """The six DH link transforms T_{i-1,i} for joint vector q (controller order)."""
-        q = _vector6(q, 'q')
-        return [dh_matrix(q[i] + self.theta_offset[i], self.d[i], self.a[i], self.alpha[i]) for i in range(6)]
+        return link_transforms(self.params, q)
 
     def forward(self, q):
         """4x4 pose of tool0 in `base` (the DH base frame) for joint vector q (controller order)."""
-        t = np.eye(4)
-        for link in self.link_transforms(q):
-            t = t.dot(link)
-        return t
+        return forward_base(self.params, q)
 
     def forward_base_link(self, q):
         """4x4 pose of tool0 in `base_link` (REP-103; `base` turned by pi about z)."""
@@ -254,7 +163,7 @@ def check_velocity_limits(start_positions, points, limits=UR5E_MAX_JOINT_SPEED):
     controller order) by more than LIMIT_TOLERANCE. ``points`` come from `reorder_points`."""
     limit = np.asarray(limits, dtype=float)
     allowed = limit * (1.0 + LIMIT_TOLERANCE)
-    previous, previous_t = _vector6(start_positions, 'start_positions'), 0.0
+    previous, previous_t = vector6(start_positions, 'start_positions'), 0.0
     for index, (positions, velocities, tfs) in enumerate(points):
         if velocities is not None:
             over = np.abs(velocities) > allowed
@@ -294,8 +203,8 @@ class TrajectorySampler(object):
         if not points:
             raise ValueError('a trajectory needs at least one point')
         self.speed_scaling = scaling
-        start_p = _vector6(start_positions, 'start_positions')
-        start_v = np.zeros(6) if start_velocities is None else _vector6(start_velocities, 'start_velocities')
+        start_p = vector6(start_positions, 'start_positions')
+        start_v = np.zeros(6) if start_velocities is None else vector6(start_velocities, 'start_velocities')
         self._knots = [(0.0, start_p, start_v)]
         for positions, velocities, tfs in points:
             v = None if velocities is None else np.asarray(velocities, dtype=float)

@@ -31,8 +31,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from tactile_regrasp_common.transforms import quaternion_to_matrix
 from tactile_sim.episode import Scenario, physics_for
-from tactile_sim.kinect import quaternion_to_matrix
 from tactile_sim.physics import MODELS, GelSpec, ObjectSpec
 from tactile_sim.renderer import PRESETS, Contact, Effects, GelSightRenderer, GelState
 

@@ -54,11 +54,12 @@ from std_msgs.msg import Float32, String
 from std_srvs.srv import SetBool, SetBoolResponse
 from wsg_50_common.msg import Status
 
+from tactile_regrasp_common import transforms
+from tactile_regrasp_common.transforms import quaternion_to_matrix
 from tactile_sim import ur5e
 from tactile_sim.dataset import image_message
 from tactile_sim.physics import MODELS, ObjectSpec
 from tactile_sim.renderer import PRESETS
-from tactile_sim.kinect import quaternion_to_matrix
 from tactile_sim.world import DEFAULT_GEL_QUATERNION, DEFAULT_GEL_XYZ, World, frame_copies
 
 OBJECT_PARAM = '/tactile_sim/object'
@@ -156,7 +157,7 @@ def pose_message(position, rotation, stamp):
     msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = [float(v) for v in position]
     m = np.eye(4)
     m[:3, :3] = rotation
-    x, y, z, w = ur5e.matrix_to_quaternion(m)
+    x, y, z, w = transforms.matrix_to_quaternion(m)
     msg.pose.orientation.x, msg.pose.orientation.y = float(x), float(y)
     msg.pose.orientation.z, msg.pose.orientation.w = float(z), float(w)
     return msg

@@ -4,6 +4,7 @@ import unittest
 
 import numpy as np
 
+from tactile_regrasp_common import transforms
 from tactile_sim import ur5e
 
 D1, A2, A3, D4, D5, D6 = 0.1625, -0.425, -0.3922, 0.1333, 0.0997, 0.0996
@@ -108,13 +109,13 @@ class KinematicsTest(unittest.TestCase):
             ur5e.UR5eKinematics({'dd': [0.0] * 6})
 
     def test_quaternion(self):
-        np.testing.assert_allclose(ur5e.matrix_to_quaternion(ur5e.T_BASE_LINK_BASE), [0, 0, 1, 0], atol=1e-12)
+        np.testing.assert_allclose(transforms.matrix_to_quaternion(ur5e.T_BASE_LINK_BASE), [0, 0, 1, 0], atol=1e-12)
         rng = np.random.RandomState(3)
         for _ in range(50):
             axis = rng.normal(size=3)
             axis /= np.linalg.norm(axis)
             angle = rng.uniform(-math.pi, math.pi)
-            q = ur5e.matrix_to_quaternion(_rotation_about(axis, angle))
+            q = transforms.matrix_to_quaternion(_rotation_about(axis, angle))
             expected = np.append(axis * math.sin(angle / 2), math.cos(angle / 2))
             if expected[3] < 0:
                 expected = -expected

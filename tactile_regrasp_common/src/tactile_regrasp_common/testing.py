@@ -1,7 +1,7 @@
-"""Plumbing for the stack's tests (no ROS imports): polling for a condition, a free TCP port.
+"""Plumbing for the stack's tests and tools (no ROS imports): polling for a condition, a free TCP port.
 
-Every package's rostest checks and scripts use these (tactile_sim is a test dependency of each), so that a
-wait has one meaning: poll, give up at a deadline, name what was awaited.
+Every package's rostest checks, sim_trials and the demos use these, so that a wait has one meaning: poll,
+give up at a deadline, name what was awaited.
 """
 import socket
 import sys

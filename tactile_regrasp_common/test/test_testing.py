@@ -1,9 +1,9 @@
-"""tactile_sim.testing: the tests' polling and free port."""
+"""tactile_regrasp_common.testing: the tests' polling and free port."""
 import socket
 import threading
 import unittest
 
-from tactile_sim.testing import free_port, wait_for
+from tactile_regrasp_common.testing import free_port, wait_for
 
 
 class FakeClock(object):
