@@ -15,7 +15,8 @@ export TACTILE_SHARED_DATA := $(SHARED_DATA)
 ROS_SETUP := $(firstword $(wildcard /opt/ros/noetic/setup.bash))
 SOURCE_ROS := $(if $(ROS_SETUP),source $(ROS_SETUP);,)
 CATKIN_MAKE := catkin_make --source $(ROOT) --build $(BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-	-DCATKIN_DEVEL_PREFIX=$(DEVEL) -DPYTHON_EXECUTABLE=/usr/bin/python3 -DTACTILE_SHARED_DATA=$(SHARED_DATA)
+	-DCATKIN_DEVEL_PREFIX=$(DEVEL) -DPYTHON_EXECUTABLE=/usr/bin/python3 -DTACTILE_SHARED_DATA=$(SHARED_DATA) \
+	-DCMAKE_EXPORT_COMPILE_COMMANDS=ON
 SOURCE_DEVEL := $(SOURCE_ROS) source $(DEVEL)/setup.bash;
 
 .PHONY: setup build test sanitize lint format demo demo-video vendor-test install-demo clean

@@ -36,6 +36,7 @@ add_dependencies(${PROJECT_NAME}_nodelet ${PROJECT_NAME}_gencfg ${catkin_EXPORTE
 # Offline replay of a bag through the core (used by scripts/evaluate).
 add_executable(${PROJECT_NAME}_replay src/tools/replay.cpp)
 target_link_libraries(${PROJECT_NAME}_replay ${PROJECT_NAME}_core ${catkin_LIBRARIES} ${OpenCV_LIBRARIES})
+add_dependencies(${PROJECT_NAME}_replay ${PROJECT_NAME}_gencfg)
 
 install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelet ${PROJECT_NAME}_replay
         ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -59,6 +60,10 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(${PROJECT_NAME}_core_test ${CORE_TESTS})
   # Bad images (encoding, truncated, step, black, size change) on /diagnostics with their causes and counts.
   add_rostest(test/rejected_frames.test DEPENDENCIES ${PROJECT_NAME}_nodelet)
+  # The one table of thresholds: defaults, names, ranges, the parameter server.
+  add_rostest_gtest(${PROJECT_NAME}_thresholds_test test/thresholds.test test/test_thresholds.cpp)
+  target_link_libraries(${PROJECT_NAME}_thresholds_test ${PROJECT_NAME}_core ${catkin_LIBRARIES} ${OpenCV_LIBRARIES})
+  add_dependencies(${PROJECT_NAME}_thresholds_test ${PROJECT_NAME}_gencfg)
   target_link_libraries(${PROJECT_NAME}_core_test ${PROJECT_NAME}_core ${OpenCV_LIBRARIES})
   # Two labelled grasps from the simulated lab (seed 7: both turn, a strip and a flat face), made at build time.
   set(_set ${CMAKE_CURRENT_BINARY_DIR}/test_data/sim_set)

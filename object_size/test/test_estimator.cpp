@@ -26,12 +26,12 @@ constexpr float kDeg = float(M_PI / 180.0);
 
 Eigen::Isometry3f rotXYZ(float rx, float ry, float rz, const Eigen::Vector3f& t = Eigen::Vector3f::Zero())
 {
-  Eigen::Isometry3f T = Eigen::Isometry3f::Identity();
-  T.linear() = (Eigen::AngleAxisf(rz, Eigen::Vector3f::UnitZ()) * Eigen::AngleAxisf(ry, Eigen::Vector3f::UnitY()) *
-                Eigen::AngleAxisf(rx, Eigen::Vector3f::UnitX()))
-                   .toRotationMatrix();
-  T.translation() = t;
-  return T;
+  Eigen::Isometry3f pose = Eigen::Isometry3f::Identity();
+  pose.linear() = (Eigen::AngleAxisf(rz, Eigen::Vector3f::UnitZ()) * Eigen::AngleAxisf(ry, Eigen::Vector3f::UnitY()) *
+                   Eigen::AngleAxisf(rx, Eigen::Vector3f::UnitX()))
+                      .toRotationMatrix();
+  pose.translation() = t;
+  return pose;
 }
 
 /// A table tilted by 6 and 4 deg, seen obliquely from 0.8 m by a 640x576 camera.

@@ -671,7 +671,7 @@ Result ObjectSizeEstimator::measure(const pcl::PointCloud<pcl::PointXYZ>& object
 
 Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) const
 {
-  const Params& P = params_;
+  const Params& params = params_;
   Result r;
   const bool organised = cloud.height > 1 && size_t(cloud.width) * cloud.height == cloud.size();
 
@@ -685,8 +685,8 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
     if (!(std::abs(p.x) < kMaxCoordinate && std::abs(p.y) < kMaxCoordinate && std::abs(p.z) < kMaxCoordinate))
       continue;  // also NaN and inf
     ++finite;
-    if (p.x < P.workspace_min.x() || p.y < P.workspace_min.y() || p.z < P.workspace_min.z() ||
-        p.x > P.workspace_max.x() || p.y > P.workspace_max.y() || p.z > P.workspace_max.z())
+    if (p.x < params.workspace_min.x() || p.y < params.workspace_min.y() || p.z < params.workspace_min.z() ||
+        p.x > params.workspace_max.x() || p.y > params.workspace_max.y() || p.z > params.workspace_max.z())
       continue;
     valid.push_back(static_cast<int>(i));
   }
@@ -701,7 +701,7 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
 
   // 2. Voxels for segmentation.
   Voxels vox;
-  voxelise(cloud, valid, P.voxel_leaf, vox);
+  voxelise(cloud, valid, params.voxel_leaf, vox);
   Cloud::Ptr centroids(new Cloud);
   centroids->swap(vox.centroids);
   const size_t num_voxels = centroids->size();
@@ -711,18 +711,18 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
   std::vector<int> remaining(num_voxels);
   for (size_t i = 0; i < num_voxels; ++i)
     remaining[i] = static_cast<int>(i);
-  const size_t min_inliers =
-      std::max<size_t>(size_t(P.min_plane_points), size_t(std::ceil(P.min_plane_fraction * float(num_voxels))));
+  const size_t min_inliers = std::max<size_t>(size_t(params.min_plane_points),
+                                              size_t(std::ceil(params.min_plane_fraction * float(num_voxels))));
   Eigen::Vector4f plane = Eigen::Vector4f::Zero();
   std::vector<int> plane_inliers;
   int walls = 0;
   float wall_tilt = 0.f;
   size_t best_rejected_size = 0;
-  for (int attempt = 0; attempt < P.plane_attempts && remaining.size() >= min_inliers; ++attempt)
+  for (int attempt = 0; attempt < params.plane_attempts && remaining.size() >= min_inliers; ++attempt)
   {
     auto model = std::make_shared<pcl::SampleConsensusModelPlane<pcl::PointXYZ>>(centroids, remaining);
-    pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, P.plane_distance);
-    ransac.setMaxIterations(P.plane_max_iterations);
+    pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, params.plane_distance);
+    ransac.setMaxIterations(params.plane_max_iterations);
     if (!ransac.computeModel())
       break;
     std::vector<int> inliers;
@@ -735,7 +735,7 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
     if (refined.size() == 4 && refined.allFinite() && refined.head<3>().norm() > 1e-6f)
       coeffs = refined;
     coeffs /= coeffs.head<3>().norm();
-    model->selectWithinDistance(coeffs, P.plane_distance, inliers);
+    model->selectWithinDistance(coeffs, params.plane_distance, inliers);
     if (inliers.size() < min_inliers)
     {
       if (plane_inliers.empty())
@@ -744,7 +744,7 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
     }
     Eigen::Vector4f c = coeffs.head<4>();
     float tilt = 0.f;
-    if (P.auto_up)
+    if (params.auto_up)
     {
       const Eigen::Vector3f origin = cloud.sensor_origin_.head<3>();
       if (c.head<3>().dot(origin) + c[3] < 0.f)
@@ -752,10 +752,10 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
     }
     else
     {
-      if (c.head<3>().dot(P.up) < 0.f)
+      if (c.head<3>().dot(params.up) < 0.f)
         c = -c;
-      tilt = std::acos(std::clamp(c.head<3>().dot(P.up), -1.f, 1.f));
-      if (tilt > P.max_tilt)
+      tilt = std::acos(std::clamp(c.head<3>().dot(params.up), -1.f, 1.f));
+      if (tilt > params.max_tilt)
       {
         ++walls;
         wall_tilt = walls == 1 ? tilt : std::min(wall_tilt, tilt);
@@ -772,8 +772,8 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
       // Looking for a table above the floor: a horizontal plane higher up (along the normal) with enough inliers
       // replaces the one found; anything else ends the search.
       const float lift = -(c[3]) - -(plane[3]);
-      if (tilt <= P.max_tilt && lift > 3.f * P.plane_distance &&
-          float(inliers.size()) >= P.higher_plane_ratio * float(plane_inliers.size()))
+      if (tilt <= params.max_tilt && lift > 3.f * params.plane_distance &&
+          float(inliers.size()) >= params.higher_plane_ratio * float(plane_inliers.size()))
       {
         plane = c;
         r.plane_tilt = tilt;
@@ -784,7 +784,7 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
     plane = c;
     r.plane_tilt = tilt;
     plane_inliers = inliers;
-    if (P.higher_plane_ratio <= 0.f)
+    if (params.higher_plane_ratio <= 0.f)
       break;
     // The largest horizontal plane may be the floor around the table: remove it and look once more.
     std::vector<char> is_inlier(num_voxels, 0);
@@ -801,7 +801,7 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
       r.message = format(
           "PLANE_NOT_HORIZONTAL: %d plane(s) found, the least tilted %.1f deg from up (max_tilt %.1f "
           "deg); a wall? check up/max_tilt",
-          walls, wall_tilt * 180.0 / M_PI, P.max_tilt * 180.0 / M_PI);
+          walls, wall_tilt * 180.0 / M_PI, params.max_tilt * 180.0 / M_PI);
     }
     else
     {
@@ -809,7 +809,7 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
       r.message = format(
           "NO_PLANE: no plane with %zu inliers (min_plane_points %d, min_plane_fraction %.2f of %zu "
           "points); best %zu",
-          min_inliers, P.min_plane_points, P.min_plane_fraction, num_voxels, best_rejected_size);
+          min_inliers, params.min_plane_points, params.min_plane_fraction, num_voxels, best_rejected_size);
     }
     return r;
   }
@@ -821,12 +821,12 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
 
   // 4. Table points for the caller, and the table's outline.
   for (int i : valid)
-    if (std::abs(n.dot(cloud[i].getVector3fMap()) + d) <= P.plane_distance)
+    if (std::abs(n.dot(cloud[i].getVector3fMap()) + d) <= params.plane_distance)
       r.table_indices.push_back(i);
   Eigen::Vector3f u, v;
   planeBasis(n, u, v);
   std::vector<Eigen::Vector2f> table2;
-  if (P.within_table)
+  if (params.within_table)
   {
     table2.reserve(plane_inliers.size());
     for (int i : plane_inliers)
@@ -835,11 +835,11 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
       table2.emplace_back(p.dot(u), p.dot(v));
     }
   }
-  const HullTest hull(P.within_table ? convexHull(table2) : std::vector<Eigen::Vector2f>(), P.table_margin);
+  const HullTest hull(params.within_table ? convexHull(table2) : std::vector<Eigen::Vector2f>(), params.table_margin);
   auto candidate = [&](const Eigen::Vector3f& p)
   {
     const float h = n.dot(p) + d;
-    return h > P.min_height && h <= P.max_height && hull.inside(Eigen::Vector2f(p.dot(u), p.dot(v)));
+    return h > params.min_height && h <= params.max_height && hull.inside(Eigen::Vector2f(p.dot(u), p.dot(v)));
   };
 
   // 5. Object candidates and their clusters, on the voxels.
@@ -855,12 +855,12 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
   {
     r.status = Status::kNoObject;
     r.message = format("NO_OBJECT: table found (%u points), nothing %.3f to %.3f m above it%s", r.plane_inliers,
-                       P.min_height, P.max_height, P.within_table ? " over it" : "");
+                       params.min_height, params.max_height, params.within_table ? " over it" : "");
     return r;
   }
   int small = 0, large = 0, largest_rejected = 0;
-  auto all_clusters = euclideanClusters(cand, P.cluster_tolerance, P.min_cluster_size, P.max_cluster_size, small, large,
-                                        largest_rejected);
+  auto all_clusters = euclideanClusters(cand, params.cluster_tolerance, params.min_cluster_size,
+                                        params.max_cluster_size, small, large, largest_rejected);
   // A cluster that reaches the top of the height band goes on above it: a wall, a person, the arm; not an object.
   int tall = 0;
   std::vector<std::vector<int>> clusters;
@@ -869,7 +869,7 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
     float top = -std::numeric_limits<float>::infinity();
     for (int i : c)
       top = std::max(top, n.dot((*cand)[i].getVector3fMap()) + d);
-    if (top > P.max_height - P.plane_distance)
+    if (top > params.max_height - params.plane_distance)
       ++tall;
     else
       clusters.push_back(std::move(c));
@@ -881,7 +881,7 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
     r.message = format(
         "NO_OBJECT: the %d cluster(s) above the table reach max_height %.3f m (background, not an "
         "object on the table)",
-        tall, P.max_height);
+        tall, params.max_height);
     return r;
   }
   if (clusters.empty())
@@ -890,19 +890,19 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
     r.message = format(
         "NO_OBJECT: %zu points above the table form %d cluster(s) smaller than min_cluster_size %d "
         "and %d larger than max_cluster_size %d (largest rejected %d)",
-        cand->size(), small, P.min_cluster_size, large, P.max_cluster_size, largest_rejected);
+        cand->size(), small, params.min_cluster_size, large, params.max_cluster_size, largest_rejected);
     return r;
   }
 
   // 6. The target cluster.
   size_t best = 0;
-  if (P.use_target_point)
+  if (params.use_target_point)
   {
     float best_d2 = std::numeric_limits<float>::infinity();
     for (size_t c = 0; c < clusters.size(); ++c)
       for (int i : clusters[c])
       {
-        const float d2 = ((*cand)[i].getVector3fMap() - P.target_point).squaredNorm();
+        const float d2 = ((*cand)[i].getVector3fMap() - params.target_point).squaredNorm();
         if (d2 < best_d2)
         {
           best_d2 = d2;
@@ -926,13 +926,13 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
     if (in_cluster[vox.voxel_of[k]] && candidate(cloud[valid[k]].getVector3fMap()))
       object.push_back(valid[k]);
 
-  if (!measurePoints(cloud, object, plane, P, r, r.object_indices))
+  if (!measurePoints(cloud, object, plane, params, r, r.object_indices))
     return r;
 
   // 7b. Depth cameras invalidate the pixels on both sides of a depth jump: the object comes out edge_pixels short
   //     at each end of its length and width (the extent's extrapolated ends already make up for pixel-centre
   //     sampling). The pixel's footprint is the median distance between adjacent object pixels.
-  if (organised && P.edge_pixels > 0.f && !r.object_indices.empty())
+  if (organised && params.edge_pixels > 0.f && !r.object_indices.empty())
   {
     std::vector<char> mine(cloud.size(), 0);
     for (int i : r.object_indices)
@@ -960,7 +960,7 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
     {
       std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
       r.pixel_footprint = steps[steps.size() / 2];
-      r.edge_correction = 2.f * P.edge_pixels * r.pixel_footprint;
+      r.edge_correction = 2.f * params.edge_pixels * r.pixel_footprint;
       r.length += r.edge_correction;
       r.width += r.edge_correction;
     }
@@ -971,14 +971,14 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
   {
     const Eigen::Vector3f p = cloud[i].getVector3fMap();
     for (int a = 0; a < 3; ++a)
-      if ((std::isfinite(P.workspace_min[a]) && p[a] - P.workspace_min[a] < P.edge_margin) ||
-          (std::isfinite(P.workspace_max[a]) && P.workspace_max[a] - p[a] < P.edge_margin))
+      if ((std::isfinite(params.workspace_min[a]) && p[a] - params.workspace_min[a] < params.edge_margin) ||
+          (std::isfinite(params.workspace_max[a]) && params.workspace_max[a] - p[a] < params.edge_margin))
         r.at_workspace_edge = true;
     if (organised)
     {
       const int col = i % int(cloud.width), row = i / int(cloud.width);
-      if (col < P.image_border || row < P.image_border || col >= int(cloud.width) - P.image_border ||
-          row >= int(cloud.height) - P.image_border)
+      if (col < params.image_border || row < params.image_border || col >= int(cloud.width) - params.image_border ||
+          row >= int(cloud.height) - params.image_border)
         r.at_image_border = true;
     }
   }

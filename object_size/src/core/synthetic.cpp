@@ -117,14 +117,14 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr render(const Scene& scene, const Camera& cam
   std::normal_distribution<float> noise(0.f, 1.f);
   std::uniform_real_distribution<float> unit(0.f, 1.f);
   const Eigen::Vector3f o = camera.pose.translation();
-  const Eigen::Matrix3f R = camera.pose.linear();
+  const Eigen::Matrix3f rotation = camera.pose.linear();
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int row = 0; row < camera.height; ++row)
     for (int col = 0; col < camera.width; ++col)
     {
       const Eigen::Vector3f ray_cam =
           Eigen::Vector3f((col - camera.cx) / camera.fx, (row - camera.cy) / camera.fy, 1.f).normalized();
-      const Eigen::Vector3f d = R * ray_cam;
+      const Eigen::Vector3f d = rotation * ray_cam;
       float t = scene.has_table ? hitTable(scene, o, d) : kNoHit;
       for (const auto& box : scene.boxes)
         t = std::min(t, hitBox(box, o, d));

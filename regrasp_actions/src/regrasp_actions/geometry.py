@@ -16,23 +16,14 @@ import math
 
 import numpy as np
 
-from tactile_regrasp_common.transforms import quaternion_to_matrix
+from tactile_regrasp_common.transforms import finite, quaternion_to_matrix
 
 UP = (0.0, 0.0, 1.0)
 GRAVITY_DIRECTION = (0.0, 0.0, -1.0)
 
 
-def _finite(values, what, size=None):
-    out = np.asarray(values, dtype=float)
-    if size is not None and out.shape != (size,):
-        raise ValueError('%s must have %d entries, got shape %s' % (what, size, out.shape))
-    if not np.all(np.isfinite(out)):
-        raise ValueError('%s must be finite, got %s' % (what, out.tolist()))
-    return out
-
-
 def _unit(vector, what):
-    v = _finite(vector, what)
+    v = finite(vector, what)
     norm = float(np.linalg.norm(v))
     if norm < 1e-12:
         raise ValueError('%s has zero length' % what)
@@ -70,9 +61,9 @@ def grasp_pose(center_position, center_quaternion, offset, tcp_offset=0.2, tcp_h
     if closing_axis not in ('x', 'y'):
         raise ValueError("closing_axis is %r; it must be 'x' or 'y'" % (closing_axis,))
     u = _unit(up, 'up')
-    centre = _finite(center_position, 'center_position', 3)
+    centre = finite(center_position, 'center_position', 3)
     rotation = quaternion_to_matrix(center_quaternion)
-    s = float(_finite(offset, 'offset'))
+    s = float(finite(offset, 'offset'))
     axis = horizontal_axis(rotation, u)
     z = -u
     across = np.cross(u, axis)
@@ -89,7 +80,7 @@ def grasp_pose(center_position, center_quaternion, offset, tcp_offset=0.2, tcp_h
         r[:, 2] = z
         candidates.append(r)
     if current_rotation is not None:
-        current = _finite(current_rotation, 'current_rotation')[:3, :3]
+        current = finite(current_rotation, 'current_rotation')[:3, :3]
         best = max(candidates, key=lambda c: float(np.trace(c.T.dot(current))))
     else:
         best = candidates[0]
@@ -102,21 +93,21 @@ def grasp_pose(center_position, center_quaternion, offset, tcp_offset=0.2, tcp_h
 
 def approach_pose(pose, distance, up=UP):
     """The same pose raised by ``distance`` m along ``up`` (the pre-grasp / retreat pose)."""
-    out = _finite(pose, 'pose').copy()
+    out = finite(pose, 'pose').copy()
     out[:3, 3] += float(distance) * _unit(up, 'up')
     return out
 
 
 def tcp_position(tool_pose, tcp_offset=0.2):
     """Position of the TCP (between the fingertips) for a 4x4 tool0 pose."""
-    t = _finite(tool_pose, 'tool_pose')
+    t = finite(tool_pose, 'tool_pose')
     return t[:3, 3] + float(tcp_offset) * t[:3, 2]
 
 
 def grasp_offset_of(tool_pose, center_position, center_quaternion, tcp_offset=0.2):
     """Offset (m) along the principal axis of the TCP of ``tool_pose`` from the object's geometric centre."""
     rotation = quaternion_to_matrix(center_quaternion)
-    d = tcp_position(tool_pose, tcp_offset) - _finite(center_position, 'center_position', 3)
+    d = tcp_position(tool_pose, tcp_offset) - finite(center_position, 'center_position', 3)
     return float(np.dot(d, rotation[:, 0]))
 
 

@@ -27,9 +27,9 @@
 #include <std_srvs/Trigger.h>
 #include <tactile_regrasp_msgs/RotationState.h>
 
-#include "rotation_detector/ThresholdsConfig.h"
 #include "rotation_detector/detector.h"
 #include "rotation_detector/input.h"
+#include "rotation_detector/thresholds.h"
 
 namespace rotation_detector
 {
@@ -45,10 +45,9 @@ private:
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     ThresholdsConfig defaults;
-    readParameters(pnh, defaults);
     DetectorConfig config;
     std::string error;
-    bool usable = toCore(defaults, config, error);
+    bool usable = thresholdsFromServer(pnh, defaults, error) && toCore(defaults, config, error);
     if (usable)
     {
       // The reference's validation (not on reconfigure: kept from here on).
@@ -107,46 +106,11 @@ private:
     NODELET_INFO("Rotation detector (%s) listening on %s", defaults.method.c_str(), subscriber_.getTopic().c_str());
   }
 
-  static void readParameters(ros::NodeHandle& pnh, ThresholdsConfig& c)
-  {
-    c = ThresholdsConfig::__getDefault__();
-    double threshold_rad = c.rotation_threshold_deg * M_PI / 180.0;
-    pnh.param("rotation_threshold", threshold_rad, threshold_rad);
-    c.rotation_threshold_deg = threshold_rad * 180.0 / M_PI;
-    pnh.param("method", c.method, c.method);
-    pnh.param("onset_angle_deg", c.onset_angle_deg, c.onset_angle_deg);
-    pnh.param("onset_translation", c.onset_translation, c.onset_translation);
-    pnh.param("onset_frames", c.onset_frames, c.onset_frames);
-    pnh.param("contact_threshold", c.contact_threshold, c.contact_threshold);
-    pnh.param("contact_min_area", c.contact_min_area, c.contact_min_area);
-    pnh.param("soft_stable_frames", c.soft_stable_frames, c.soft_stable_frames);
-    pnh.param("hard_stable_frames", c.hard_stable_frames, c.hard_stable_frames);
-    pnh.param("stable_motion", c.stable_motion, c.stable_motion);
-    pnh.param("min_contact_markers", c.min_contact_markers, c.min_contact_markers);
-  }
-
-  /// The reconfigure values as the core's configuration; false with a message naming the bad one.
+  /// The reconfigure values as the core's configuration, the rest kept from the running one.
   bool toCore(const ThresholdsConfig& c, DetectorConfig& out, std::string& error) const
   {
     out = detector_ ? detector_->config() : DetectorConfig();
-    if (c.method != "rigid" && c.method != "paper")
-    {
-      error = "~method is '" + c.method + "'; it must be rigid or paper";
-      return false;
-    }
-    out.estimator = c.method == "paper" ? Estimator::kPaper : Estimator::kRigid;
-    out.rotation_threshold = c.rotation_threshold_deg * M_PI / 180.0;
-    out.onset_angle = c.onset_angle_deg * M_PI / 180.0;
-    out.onset_translation = c.onset_translation;
-    out.onset_frames = c.onset_frames;
-    out.contact_threshold = c.contact_threshold;
-    out.contact_min_area = c.contact_min_area;
-    out.soft_stable_frames = c.soft_stable_frames;
-    out.hard_stable_frames = c.hard_stable_frames;
-    out.stable_motion = c.stable_motion;
-    out.min_contact_markers = c.min_contact_markers;
-    error = out.validate();
-    return error.empty();
+    return rotation_detector::toCore(c, out, error);
   }
 
   void reconfigure(ThresholdsConfig& c)

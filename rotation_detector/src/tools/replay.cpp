@@ -5,15 +5,13 @@
 //                                 [--start FRAME] [--set NAME=VALUE]...
 // A video file (.avi, .mp4, .mkv) is read frame by frame and stamped at --fps. --start skips the frames before
 // FRAME (a recording that begins in contact: start where the gel is free, as a reset before a grasp would). --set
-// changes one threshold of DetectorConfig by its field name (angles in degrees where the name ends in _deg), e.g. --set
-// min_contact_markers=3.
+// changes one threshold of cfg/Thresholds.cfg by the nodelet's parameter name (angles in degrees where the name ends
+// in _deg; out of its range: an error), e.g. --set min_contact_markers=3.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <functional>
-#include <map>
 #include <string>
 
 #include <cv_bridge/cv_bridge.h>
@@ -24,6 +22,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "rotation_detector/detector.h"
+#include "rotation_detector/thresholds.h"
 
 namespace
 {
@@ -47,47 +46,18 @@ void printRow(rotation_detector::RotationDetector& detector, const cv::Mat& imag
               static_cast<int>(r.error), r.marker_angle, r.marker_sigma, r.imprint_angle, r.imprint_sigma,
               r.imprint_quality);
 }
-// The thresholds --set can change, by the name the nodelet's parameters use.
-bool setField(rotation_detector::DetectorConfig& c, const std::string& assignment)
+// --set NAME=VALUE: a threshold of cfg/Thresholds.cfg by the nodelet's parameter name (angles in degrees).
+bool setField(rotation_detector::ThresholdsConfig& c, const std::string& assignment, std::string& error)
 {
   const size_t eq = assignment.find('=');
-  if (eq == std::string::npos)
-  {
-    return false;
-  }
-  const std::string name = assignment.substr(0, eq);
   char* end = nullptr;
-  const double v = std::strtod(assignment.c_str() + eq + 1, &end);
-  if (end == assignment.c_str() + eq + 1 || *end != '\0')
+  const double value = eq == std::string::npos ? 0.0 : std::strtod(assignment.c_str() + eq + 1, &end);
+  if (eq == std::string::npos || end == assignment.c_str() + eq + 1 || *end != '\0')
   {
+    error = "expected NAME=NUMBER";
     return false;
   }
-  const double rad = v * M_PI / 180.0;
-  const std::map<std::string, std::function<void()>> setters = {
-    { "rotation_threshold_deg", [&] { c.rotation_threshold = rad; } },
-    { "contact_threshold", [&] { c.contact_threshold = v; } },
-    { "contact_min_area", [&] { c.contact_min_area = v; } },
-    { "soft_stable_frames", [&] { c.soft_stable_frames = static_cast<int>(v); } },
-    { "hard_stable_frames", [&] { c.hard_stable_frames = static_cast<int>(v); } },
-    { "stable_motion", [&] { c.stable_motion = v; } },
-    { "onset_angle_deg", [&] { c.onset_angle = rad; } },
-    { "onset_translation", [&] { c.onset_translation = v; } },
-    { "onset_frames", [&] { c.onset_frames = static_cast<int>(v); } },
-    { "min_contact_markers", [&] { c.min_contact_markers = static_cast<int>(v); } },
-    { "contour_onset_angle_deg", [&] { c.contour_onset_angle = rad; } },
-    { "slip_margin_deg", [&] { c.slip_margin = rad; } },
-    { "slip_check_angle_deg", [&] { c.slip_check_angle = rad; } },
-    { "min_imprint_quality", [&] { c.min_imprint_quality = v; } },
-    { "stick_depth", [&] { c.stick_depth = v; } },
-    { "outlier", [&] { c.outlier = v; } },
-  };
-  const auto it = setters.find(name);
-  if (it == setters.end())
-  {
-    return false;
-  }
-  it->second();
-  return true;
+  return rotation_detector::setThreshold(c, assignment.substr(0, eq), value, error);
 }
 }  // namespace
 
@@ -104,7 +74,7 @@ int main(int argc, char** argv)
   std::string topic = "/gelsight/image_raw";
   double fps = 25.0;
   int start = 0;
-  rotation_detector::DetectorConfig config;
+  rotation_detector::ThresholdsConfig thresholds = rotation_detector::ThresholdsConfig::__getDefault__();
   for (int i = 2; i + 1 < argc; i += 2)
   {
     if (!std::strcmp(argv[i], "--method"))
@@ -115,7 +85,7 @@ int main(int argc, char** argv)
         std::fprintf(stderr, "--method must be rigid or paper, not %s\n", m.c_str());
         return 2;
       }
-      config.estimator = m == "paper" ? rotation_detector::Estimator::kPaper : rotation_detector::Estimator::kRigid;
+      thresholds.method = m;
     }
     else if (!std::strcmp(argv[i], "--topic"))
     {
@@ -131,9 +101,10 @@ int main(int argc, char** argv)
     }
     else if (!std::strcmp(argv[i], "--set"))
     {
-      if (!setField(config, argv[i + 1]))
+      std::string error;
+      if (!setField(thresholds, argv[i + 1], error))
       {
-        std::fprintf(stderr, "--set %s: expected NAME=NUMBER with a DetectorConfig threshold name\n", argv[i + 1]);
+        std::fprintf(stderr, "--set %s: %s\n", argv[i + 1], error.c_str());
         return 2;
       }
     }
@@ -143,8 +114,9 @@ int main(int argc, char** argv)
       return 2;
     }
   }
-  const std::string invalid = config.validate();
-  if (!invalid.empty())
+  rotation_detector::DetectorConfig config;
+  std::string invalid;
+  if (!rotation_detector::toCore(thresholds, config, invalid))
   {
     std::fprintf(stderr, "bad configuration: %s\n", invalid.c_str());
     return 2;

@@ -9,7 +9,8 @@ import math
 import numpy as np
 
 
-def _finite(values, what, size=None):
+def finite(values, what, size=None):
+    """``values`` as a float array (of ``size`` entries when given); ValueError naming ``what`` otherwise."""
     out = np.asarray(values, dtype=float)
     if size is not None and out.shape != (size,):
         raise ValueError('%s must have %d entries, got shape %s' % (what, size, out.shape))
@@ -20,7 +21,7 @@ def _finite(values, what, size=None):
 
 def unit_quaternion(quaternion, what='quaternion'):
     """The quaternion (x, y, z, w) scaled to unit length; ValueError for a non-finite or zero one."""
-    q = _finite(quaternion, what, 4)
+    q = finite(quaternion, what, 4)
     norm = float(np.linalg.norm(q))
     if norm < 1e-9:
         raise ValueError('%s %s has no direction (norm %g)' % (what, q.tolist(), norm))
@@ -39,7 +40,7 @@ def quaternion_to_matrix(quaternion):
 
 def matrix_to_quaternion(matrix):
     """Unit quaternion (x, y, z, w), w >= 0, of the rotation part of a 3x3 or 4x4 matrix (Shepperd's method)."""
-    r = _finite(matrix, 'matrix')[:3, :3]
+    r = finite(matrix, 'matrix')[:3, :3]
     trace = r[0, 0] + r[1, 1] + r[2, 2]
     if trace > 0.0:
         s = 2.0 * math.sqrt(trace + 1.0)
@@ -59,7 +60,7 @@ def matrix_to_quaternion(matrix):
 
 def rpy_to_matrix(roll, pitch, yaw):
     """3x3 rotation R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    roll, pitch, yaw = _finite((roll, pitch, yaw), 'roll, pitch, yaw', 3)
+    roll, pitch, yaw = finite((roll, pitch, yaw), 'roll, pitch, yaw', 3)
     cr, sr = math.cos(roll), math.sin(roll)
     cp, sp = math.cos(pitch), math.sin(pitch)
     cy, sy = math.cos(yaw), math.sin(yaw)
@@ -70,7 +71,7 @@ def rpy_to_matrix(roll, pitch, yaw):
 
 def rpy_to_quaternion(roll, pitch, yaw):
     """(x, y, z, w) of R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    roll, pitch, yaw = _finite((roll, pitch, yaw), 'roll, pitch, yaw', 3)
+    roll, pitch, yaw = finite((roll, pitch, yaw), 'roll, pitch, yaw', 3)
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)
     cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
@@ -90,13 +91,13 @@ def pose_matrix(position, quaternion):
     """4x4 pose from a position (3) and a quaternion (x, y, z, w)."""
     t = np.eye(4)
     t[:3, :3] = quaternion_to_matrix(quaternion)
-    t[:3, 3] = _finite(position, 'position', 3)
+    t[:3, 3] = finite(position, 'position', 3)
     return t
 
 
 def matrix_to_pose(matrix):
     """(position (3,), quaternion (x, y, z, w)) of a 4x4 pose."""
-    m = _finite(matrix, 'matrix')
+    m = finite(matrix, 'matrix')
     return m[:3, 3].copy(), matrix_to_quaternion(m)
 
 
