@@ -57,6 +57,14 @@ class Ur5eModelTest(unittest.TestCase):
         with self.assertRaises(ValueError):
             ur5e.forward_base(ur5e.dh_parameters(), [0.0] * 5)
 
+    def test_joint_vector_names_the_joint(self):
+        self.assertEqual(ur5e.joint_vector([1, 2, 3, 1, 2, 3], 'limits', 0.0, 3.1416), [1.0, 2.0, 3.0, 1.0, 2.0, 3.0])
+        for bad, words in (([1.0] * 5, 'list of 6 numbers'), ([1.0] * 5 + [4.0], 'wrist_3_joint is 4.0'),
+                           ([True] + [1.0] * 5, 'shoulder_pan_joint is True'), ('pi', 'list of 6'),
+                           ([0.0] * 6, 'shoulder_pan_joint is 0.0')):
+            with self.assertRaisesRegex(ValueError, words):
+                ur5e.joint_vector(bad, 'limits', 0.0, 3.1416)
+
 
 if __name__ == '__main__':
     unittest.main()

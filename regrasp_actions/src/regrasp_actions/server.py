@@ -25,8 +25,8 @@ from regrasp_actions.arm import UR5eArm, load_kinematics
 from regrasp_actions.detector import RotationMonitor
 from regrasp_actions.episode import PREEMPTED, SUCCEEDED, RegraspEpisode, Settings, Target
 from regrasp_actions.gripper import Wsg50Gripper
-from regrasp_actions.ur5e_kinematics import JOINT_NAMES
 from tactile_regrasp_common import transforms
+from tactile_regrasp_common.ur5e import joint_vector
 
 
 class ParamError(ValueError):
@@ -60,18 +60,11 @@ def _string(name, default, choices=None):
 
 def _vector(name, default, low, high):
     """A list of 6 numbers (one per UR joint, controller order), each in (low, high]; ParamError naming it."""
-    value = rospy.get_param('~' + name, list(default))
-    full = rospy.resolve_name('~' + name)
-    if not isinstance(value, (list, tuple)) or len(value) != len(JOINT_NAMES):
-        raise ParamError('parameter %s is %r; it must be a list of %d numbers (%s)'
-                         % (full, value, len(JOINT_NAMES), ', '.join(JOINT_NAMES)))
-    out = []
-    for joint, v in zip(JOINT_NAMES, value):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(float(v)) and low < v <= high):
-            raise ParamError('parameter %s: the value for %s is %r; it must be a number in (%g, %g]'
-                             % (full, joint, v, low, high))
-        out.append(float(v))
-    return out
+    try:
+        return joint_vector(rospy.get_param('~' + name, list(default)), 'parameter ' + rospy.resolve_name('~' + name),
+                            low, high)
+    except ValueError as error:
+        raise ParamError(str(error))
 
 
 def read_limits():

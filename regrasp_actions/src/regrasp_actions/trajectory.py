@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from regrasp_actions.ur5e_kinematics import JOINT_NAMES, UR5E_JOINT_LIMITS
+from tactile_regrasp_common.ur5e import JOINT_NAMES, UR5E_JOINT_LIMITS, UR5E_MAX_JOINT_SPEED
 
 # The UR5e's published limits. Joint speeds: 180 deg/s = pi rad/s for all six joints, ur_description's
 # config/ur5e/joint_limits.yaml (ros-industrial/universal_robot and Universal_Robots_ROS_Description, from the
@@ -30,7 +30,6 @@ from regrasp_actions.ur5e_kinematics import JOINT_NAMES, UR5E_JOINT_LIMITS
 # published by Universal Robots; Universal_Robots_ROS2_Description's config/ur5e/joint_limits.yaml sets
 # 180 deg/s^2 = pi rad/s^2 for every joint (for MoveIt's time parameterisation): that value. TCP speed: the
 # UR5e datasheet's typical TCP speed, 1 m/s (lower it to the robot's safety configuration if that is lower).
-UR5E_MAX_JOINT_SPEED = (math.pi,) * 6
 UR5E_MAX_JOINT_ACCELERATION = (math.pi,) * 6
 UR5E_MAX_TCP_SPEED = 1.0
 # Checks allow this relative excess (rounding); the slow-down plans with margins well inside the limits.

@@ -56,6 +56,21 @@ def vector6(values, what):
     return out
 
 
+def joint_vector(value, name, low, high):
+    """``value`` (a parameter's) as 6 floats, one per joint in controller order, each in (low, high]; ValueError
+    naming ``name`` and the joint otherwise (a bool is no number)."""
+    if not isinstance(value, (list, tuple)) or len(value) != len(JOINT_NAMES):
+        raise ValueError('%s is %r; it must be a list of %d numbers (%s)'
+                         % (name, value, len(JOINT_NAMES), ', '.join(JOINT_NAMES)))
+    out = []
+    for joint, v in zip(JOINT_NAMES, value):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(float(v)) and low < v <= high):
+            raise ValueError('%s: the value for %s is %r; it must be a number in (%g, %g]'
+                             % (name, joint, v, low, high))
+        out.append(float(v))
+    return out
+
+
 def dh_parameters(overrides=None, what='dh'):
     """The DH table as a dict of four 6-arrays, the nominal one with ``overrides`` applied.
 

@@ -63,6 +63,7 @@ from std_srvs.srv import SetBool, SetBoolResponse, Trigger, TriggerResponse
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from tactile_regrasp_common import transforms
+from tactile_regrasp_common.ur5e import joint_vector
 from tactile_sim import ur5e
 
 ACTION_NAME = '/scaled_pos_joint_traj_controller/follow_joint_trajectory'
@@ -350,16 +351,8 @@ def _read_parameters():
     if not isinstance(running, bool):
         raise ValueError('~program_running must be a bool, got %r' % (running,))
     kinematics = ur5e.UR5eKinematics(rospy.get_param('~kinematics', None))
-    raw = rospy.get_param('~joint_velocity_limits', list(ur5e.UR5E_MAX_JOINT_SPEED))
-    try:
-        limits = [float(v) for v in raw]
-    except (TypeError, ValueError):
-        raise ValueError('~joint_velocity_limits must be a list of 6 numbers, got %r' % (raw,))
-    if len(limits) != 6:
-        raise ValueError('~joint_velocity_limits must be 6 numbers (%s), got %r' % (', '.join(ur5e.JOINT_NAMES), raw))
-    for name, value in zip(ur5e.JOINT_NAMES, limits):
-        if not (math.isfinite(value) and 0.0 < value <= 3.1416):
-            raise ValueError('~joint_velocity_limits: %s is %r; it must be in (0, 3.1416] rad/s' % (name, value))
+    limits = joint_vector(rospy.get_param('~joint_velocity_limits', list(ur5e.UR5E_MAX_JOINT_SPEED)),
+                          '~joint_velocity_limits (rad/s)', 0.0, 3.1416)
     stop_duration = rospy.get_param('~stop_duration', 0.5)
     if isinstance(stop_duration, bool) or not isinstance(stop_duration, (int, float)) or \
             not 0.0 <= stop_duration <= 5.0:
