@@ -313,7 +313,9 @@ void MarkerTracker::update(const std::vector<Blob>& blobs, double gate)
     if (match[i] >= 0)
     {
       const cv::Point2d p = blobs[match[i]].center;
-      t.velocity = t.found ? p - t.position : p - t.position;
+      // Found in the last frame: the displacement is the velocity. Found again after lost_frames frames of prediction
+      // (position is then the predicted one): the prediction's miss is spread over the frames it was away.
+      t.velocity = t.found ? p - t.position : t.velocity + (p - t.position) / static_cast<double>(t.lost_frames + 1);
       t.position = p;
       t.found = true;
       t.lost_frames = 0;
