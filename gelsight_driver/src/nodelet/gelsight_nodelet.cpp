@@ -205,183 +205,210 @@ private:
 
   std::string describe() const { return std::string("GelSight ") + toString(spec_.kind) + " '" + spec_.location + "'"; }
 
-  void captureLoop()
+  /// What the capture loop carries from one step to the next.
+  struct Capture
   {
-    Backoff backoff(retry_min_, retry_max_);
+    Capture(double retry_min, double retry_max) : backoff(retry_min, retry_max) {}
+    Backoff backoff;
     int failed_opens = 0;
-    bool lost = false;         // the live source failed since it last streamed
-    uint64_t pass_frames = 0;  // frames published since the source was (re)opened or rewound
+    bool lost = false;         ///< the live source failed since it last streamed
+    uint64_t pass_frames = 0;  ///< frames published since the source was (re)opened or rewound
     Clock::duration period{};
     Clock::time_point due = Clock::now();
+  };
 
+  /// What a step of the capture loop leaves to do: read a frame, go round again, or end the thread.
+  enum class Step
+  {
+    kRead,
+    kAgain,
+    kStop,
+  };
+
+  /// The capture thread: open (retrying with backoff), read, publish; a replay ends, or loops, at its end.
+  void captureLoop()
+  {
+    Capture c(retry_min_, retry_max_);
     while (running_)
     {
-      if (!source_->isOpen())
-      {
-        std::string error;
-        if (!source_->open(error))
-        {
-          if (!spec_.isLive() && !played_)
-          {
-            fatal("Cannot open " + describe() + ": " + error + ". Check the ~source parameter.");
-            return;
-          }
-          ++failed_opens;
-          lost = true;
-          const double wait = backoff.next();
-          setState("retrying", error);
-          // A looped replay that played before: its file or folder went away; it may come back (a copy, a sync).
-          NODELET_ERROR_THROTTLE(10.0, "Cannot open %s: %s. Retrying in %.1f s (attempt %d). %s", describe().c_str(),
-                                 error.c_str(), wait, failed_opens,
-                                 spec_.kind == SourceKind::kDevice
-                                     ? "Is it plugged in? List cameras with `v4l2-ctl --list-devices` and set ~source."
-                                 : spec_.isLive()
-                                     ? "Is the stream server running? Check the URL in ~source."
-                                     : "It has vanished during the looped replay: put it back or set ~source.");
-          if (!sleepFor(wait))
-          {
-            return;
-          }
-          continue;
-        }
-        if (lost)
-        {
-          NODELET_INFO("%s is back after %d failed attempts to reopen it", describe().c_str(), failed_opens);
-        }
-        lost = false;
-        failed_opens = 0;
-        backoff.reset();
-        pass_frames = 0;
-        size_guard_.reset();
-        const double rate = fps_ > 0 ? fps_ : (source_->nativeFps() > 0 ? source_->nativeFps() : 25.0);
-        setExpectedRate(rate);
-        period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate));
-        if (!spec_.isLive() && wait_for_subscriber_ && !waitForSubscriber())
-        {
-          return;
-        }
-        due = Clock::now();
-        setState("streaming");
-        NODELET_INFO("Opened %s; publishing %s at %.1f fps%s", describe().c_str(),
-                     getNodeHandle().resolveName("image_raw").c_str(), rate,
-                     spec_.isLive() ? " (expected)" : (loop_ ? " (replay, looping)" : " (replay)"));
-      }
+      Step step = source_->isOpen() ? Step::kRead : openSource(c);
+      if (step == Step::kRead)
+        step = readFrame(c);
+      if (step == Step::kStop)
+        return;
+    }
+  }
 
-      cv::Mat raw;
-      std::string error;
-      Clock::time_point grabbed;
-      const ReadStatus status = source_->read(raw, error, grabbed);
-      if (status == ReadStatus::kFrame)
+  /// Opens the source. A replay that never opened is fatal; anything else is retried after the backoff.
+  Step openSource(Capture& c)
+  {
+    std::string error;
+    if (!source_->open(error))
+    {
+      if (!spec_.isLive() && !played_)
       {
-        ros::Time stamp = ros::Time::now();
-        if (spec_.isLive())
-        {
-          // Stamp at capture: take off the time spent decoding since the frame left the device.
-          stamp -= ros::Duration(std::chrono::duration<double>(Clock::now() - grabbed).count());
-        }
-        if (publishFrame(raw, stamp))
-        {
-          ++pass_frames;
-        }
-        if (!spec_.isLive())
-        {
-          due += period;
-          // After a stall (a slow disk, a paused process) carry on at the rate instead of bursting to catch up.
-          if (due < Clock::now() - period)
-          {
-            due = Clock::now();
-          }
-          if (!sleepUntil(due))
-          {
-            return;
-          }
-        }
+        fatal("Cannot open " + describe() + ": " + error + ". Check the ~source parameter.");
+        return Step::kStop;
       }
-      else if (status == ReadStatus::kBadFrame)
-      {
+      ++c.failed_opens;
+      c.lost = true;
+      const double wait = c.backoff.next();
+      setState("retrying", error);
+      // A looped replay that played before: its file or folder went away; it may come back (a copy, a sync).
+      NODELET_ERROR_THROTTLE(10.0, "Cannot open %s: %s. Retrying in %.1f s (attempt %d). %s", describe().c_str(),
+                             error.c_str(), wait, c.failed_opens,
+                             spec_.kind == SourceKind::kDevice
+                                 ? "Is it plugged in? List cameras with `v4l2-ctl --list-devices` and set ~source."
+                             : spec_.isLive()
+                                 ? "Is the stream server running? Check the URL in ~source."
+                                 : "It has vanished during the looped replay: put it back or set ~source.");
+      return sleepFor(wait) ? Step::kAgain : Step::kStop;
+    }
+    if (c.lost)
+    {
+      NODELET_INFO("%s is back after %d failed attempts to reopen it", describe().c_str(), c.failed_opens);
+    }
+    c.lost = false;
+    c.failed_opens = 0;
+    c.backoff.reset();
+    c.pass_frames = 0;
+    size_guard_.reset();
+    const double rate = fps_ > 0 ? fps_ : (source_->nativeFps() > 0 ? source_->nativeFps() : 25.0);
+    setExpectedRate(rate);
+    c.period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate));
+    if (!spec_.isLive() && wait_for_subscriber_ && !waitForSubscriber())
+    {
+      return Step::kStop;
+    }
+    c.due = Clock::now();
+    setState("streaming");
+    NODELET_INFO("Opened %s; publishing %s at %.1f fps%s", describe().c_str(),
+                 getNodeHandle().resolveName("image_raw").c_str(), rate,
+                 spec_.isLive() ? " (expected)" : (loop_ ? " (replay, looping)" : " (replay)"));
+    return Step::kRead;
+  }
+
+  /// Reads one frame and hands it on by what the source said.
+  Step readFrame(Capture& c)
+  {
+    cv::Mat raw;
+    std::string error;
+    Clock::time_point grabbed;
+    switch (source_->read(raw, error, grabbed))
+    {
+      case ReadStatus::kFrame:
+        return publishAndPace(raw, grabbed, c);
+      case ReadStatus::kBadFrame:
         reject(diagnostic_msgs::DiagnosticStatus::WARN, error, true);
         NODELET_WARN_THROTTLE(5.0, "Dropped a frame of %s: %s. It is not published; replace the file or check the %s.",
                               describe().c_str(), error.c_str(),
                               spec_.isLive() ? "camera's cable and bandwidth" : "source");
-      }
-      else if (status == ReadStatus::kEnd || status == ReadStatus::kEndedEarly)
-      {
-        const bool early = status == ReadStatus::kEndedEarly;
-        if (early)
-        {
-          reject(diagnostic_msgs::DiagnosticStatus::ERROR, error, false);
-          NODELET_ERROR_THROTTLE(5.0,
-                                 "%s ended early: %s. Only its whole frames were published; re-record or re-copy it.",
-                                 describe().c_str(), error.c_str());
-        }
-        if (pass_frames == 0 && !played_)
-        {
-          fatal("No decodable frame in " + describe() + (early ? " (" + error + ")" : std::string()) +
-                ". Is it a video (or image folder) OpenCV can read?");
-          return;
-        }
-        played_ = true;
-        if (loop_)
-        {
-          std::string why;
-          const bool rewound = source_->rewind(why);
-          if (rewound && pass_frames > 0)
-          {
-            pass_frames = 0;
-            continue;
-          }
-          // Gone (or nothing whole in the last pass): retried with backoff, as a camera is.
-          if (!rewound)
-          {
-            reject(diagnostic_msgs::DiagnosticStatus::ERROR, why, false);
-            NODELET_ERROR_THROTTLE(10.0,
-                                   "Cannot rewind %s for the next loop: %s. Retrying; put it back or set ~source.",
-                                   describe().c_str(), why.c_str());
-            setState("retrying", why);
-            source_->close();
-            lost = true;
-            ++failed_opens;
-          }
-          pass_frames = 0;
-          if (!sleepFor(backoff.next()))
-          {
-            return;
-          }
-          continue;
-        }
-        if (early)
-        {
-          setState("ended early", error);
-        }
-        else
-        {
-          setState("finished");
-          NODELET_INFO("Finished replaying %s (%lu frames); set ~loop to repeat it", describe().c_str(),
-                       static_cast<unsigned long>(pass_frames));
-        }
-        source_->close();
-        while (sleepFor(1.0))
-        {
-        }
-        return;
-      }
-      else
-      {
-        source_->close();
-        lost = true;
-        {
-          std::lock_guard<std::mutex> lock(status_mutex_);
-          ++reconnects_;
-        }
-        setState("retrying", error);
-        NODELET_ERROR_THROTTLE(10.0, "%s stopped delivering frames (%s); reconnecting. Check the cable or the stream.",
-                               describe().c_str(), error.c_str());
-        if (!sleepFor(backoff.next()))
-        {
-          return;
-        }
-      }
+        return Step::kAgain;
+      case ReadStatus::kEnd:
+        return endOfPass(false, error, c);
+      case ReadStatus::kEndedEarly:
+        return endOfPass(true, error, c);
+      case ReadStatus::kFailed:
+        break;
     }
+    source_->close();
+    c.lost = true;
+    {
+      std::lock_guard<std::mutex> lock(status_mutex_);
+      ++reconnects_;
+    }
+    setState("retrying", error);
+    NODELET_ERROR_THROTTLE(10.0, "%s stopped delivering frames (%s); reconnecting. Check the cable or the stream.",
+                           describe().c_str(), error.c_str());
+    return sleepFor(c.backoff.next()) ? Step::kAgain : Step::kStop;
+  }
+
+  /// Publishes a frame stamped at capture (live) or now (replay), and paces a replay at its rate.
+  Step publishAndPace(const cv::Mat& raw, Clock::time_point grabbed, Capture& c)
+  {
+    ros::Time stamp = ros::Time::now();
+    if (spec_.isLive())
+    {
+      // Stamp at capture: take off the time spent decoding since the frame left the device.
+      stamp -= ros::Duration(std::chrono::duration<double>(Clock::now() - grabbed).count());
+    }
+    if (publishFrame(raw, stamp))
+    {
+      ++c.pass_frames;
+    }
+    if (spec_.isLive())
+    {
+      return Step::kAgain;
+    }
+    c.due += c.period;
+    // After a stall (a slow disk, a paused process) carry on at the rate instead of bursting to catch up.
+    if (c.due < Clock::now() - c.period)
+    {
+      c.due = Clock::now();
+    }
+    return sleepUntil(c.due) ? Step::kAgain : Step::kStop;
+  }
+
+  /// The end of a replayed pass (``early``: the file ended before the frames it announced): loop, or finish.
+  Step endOfPass(bool early, const std::string& error, Capture& c)
+  {
+    if (early)
+    {
+      reject(diagnostic_msgs::DiagnosticStatus::ERROR, error, false);
+      NODELET_ERROR_THROTTLE(5.0, "%s ended early: %s. Only its whole frames were published; re-record or re-copy it.",
+                             describe().c_str(), error.c_str());
+    }
+    if (c.pass_frames == 0 && !played_)
+    {
+      fatal("No decodable frame in " + describe() + (early ? " (" + error + ")" : std::string()) +
+            ". Is it a video (or image folder) OpenCV can read?");
+      return Step::kStop;
+    }
+    played_ = true;
+    if (loop_)
+    {
+      return rewind(c);
+    }
+    if (early)
+    {
+      setState("ended early", error);
+    }
+    else
+    {
+      setState("finished");
+      NODELET_INFO("Finished replaying %s (%lu frames); set ~loop to repeat it", describe().c_str(),
+                   static_cast<unsigned long>(c.pass_frames));
+    }
+    source_->close();
+    while (sleepFor(1.0))
+    {
+    }
+    return Step::kStop;
+  }
+
+  /// Starts the next pass of a looped replay; a source gone (or nothing whole in the last pass) is retried with
+  /// backoff, as a camera is.
+  Step rewind(Capture& c)
+  {
+    std::string why;
+    const bool rewound = source_->rewind(why);
+    if (rewound && c.pass_frames > 0)
+    {
+      c.pass_frames = 0;
+      return Step::kAgain;
+    }
+    if (!rewound)
+    {
+      reject(diagnostic_msgs::DiagnosticStatus::ERROR, why, false);
+      NODELET_ERROR_THROTTLE(10.0, "Cannot rewind %s for the next loop: %s. Retrying; put it back or set ~source.",
+                             describe().c_str(), why.c_str());
+      setState("retrying", why);
+      source_->close();
+      c.lost = true;
+      ++c.failed_opens;
+    }
+    c.pass_frames = 0;
+    return sleepFor(c.backoff.next()) ? Step::kAgain : Step::kStop;
   }
 
   /// For replays that must be seen whole: holds the first frame until image_raw has a subscriber.
