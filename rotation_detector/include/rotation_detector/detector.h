@@ -12,6 +12,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "rotation_detector/contact.h"
 #include "rotation_detector/markers.h"
 #include "rotation_detector/motion.h"
 
@@ -180,7 +181,7 @@ public:
 
   // For debug drawing.
   const std::vector<Track>& tracks() const { return tracker_.tracks(); }
-  const cv::Mat& contactMask() const { return contact_mask_; }
+  const cv::Mat& contactMask() const { return contact_.mask(); }
   const std::vector<int>& contactIds() const { return contact_ids_; }
   const std::vector<cv::Point2d>& stablePositions() const { return stable_positions_; }
   double spacing() const { return markers_.spacing(); }
@@ -192,9 +193,28 @@ private:
   ReferenceError checkReference(const GridStats& grid, double change, std::string& why);
   /// Largest mean |gain x frame - mean| over the frames averaged into the reference (grey levels).
   double referenceChange(const cv::Mat& mean_gray) const;
-  void updateContact(const cv::Mat& bgr, const cv::Mat& dot_mask);
+  /// @p image as 8-bit BGR and gray (views of it where it already is); false with r.error for a frame it refuses.
+  bool convertInput(const cv::Mat& image, Result& r, cv::Mat& bgr, cv::Mat& gray);
+  /// Adds a frame to the reference being taken; the state to report meanwhile.
+  Result addReferenceFrame(const cv::Mat& bgr, const cv::Mat& gray, double stamp, bool rereferenced);
+  /// NO_CONTACT -> CONTACT -> STABLE, and back to NO_CONTACT on release.
+  void advanceContact(Result& r, bool touching, const cv::Mat& bgr, double stamp);
+  void releaseIfLetGo(Result& r, bool touching);
+  /// Mean frame-to-frame motion (px) of the markers inside the contact.
+  double contactMotion() const;
   void enterStable(double stamp);
   void measure(Result& r, double stamp);
+  /// The rigid fit (or the paper's vote) of the contact markers: the angle and whether it counts as a rotation.
+  void measureMarkers(Result& r, const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to,
+                      const std::vector<double>& weights, const std::vector<cv::Point2d>& m0, double& angle,
+                      bool& rotation_seen) const;
+  /// The paper's onset: enough contact markers moved far enough or turned their direction.
+  bool paperOnset(const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to,
+                  const std::vector<cv::Point2d>& m0) const;
+  /// Rotational slip (the imprint turns on beyond the markers) or, both seeing the same turn, their fusion.
+  void fuseImprint(Result& r, double& angle) const;
+  /// STABLE -> ROTATING / TRANSLATING at the onset, the reported angle and the latched `unstable`.
+  void decide(Result& r, double angle, bool rotation_seen, bool shifted, double stamp);
 
   DetectorConfig config_;
   MarkerDetector markers_;
@@ -212,9 +232,9 @@ private:
   int grid_changed_run_ = 0;  // references in a row unlike previous_grid_
   GridStats previous_grid_;   // of the last accepted reference, kept across reset()
   cv::Size previous_size_;
-  double noise_ = 2.0;
 
-  cv::Mat gray_, dots_, diff_, valid_, smooth_, norm_, contact_mask_, work_;
+  cv::Mat gray_, dots_, work_;
+  ContactMap contact_;
   int contact_run_ = 0;
   int release_run_ = 0;
   int contact_frame_count_ = 0;
@@ -224,21 +244,12 @@ private:
   std::vector<cv::Point2d> stable_positions_;
   std::vector<int> contact_ids_;
   std::vector<double> contact_weights_;
-  // The imprint seen in the contact map, at ~160 px wide: registered (rotation and shift, ECC) against the stable
-  // contact's map, so that it follows the object itself, also where the gel slips or few markers lie inside.
-  double map_scale_ = 1.0;
-  cv::Mat map_small_, map_valid_;
-  cv::Mat stable_map_;                // CV_32F, the contact's box of the map at stable contact
-  cv::Mat imprint_warp_;              // CV_32F 2x3, stable box -> current map, the last registration
-  double imprint_information_ = 0.0;  // per unit noise variance: 1 / var(angle) of the registration
-  double imprint_variance_ = 0.0;     // of the stable map's values over the box
-  bool imprint_tracking_ = false;
+  // The imprint seen in the contact map, registered against the stable contact's map, so that it follows the
+  // object itself, also where the gel slips or few markers lie inside.
+  ImprintRegistration imprint_;
   bool use_markers_ = true;  // decided at stable contact: enough markers inside, or the contour method
-  /// Registers this frame's imprint; on success fills r.imprint_angle, imprint_sigma and imprint_quality.
-  bool trackImprint(Result& r);
   /// Box size (px, odd) the contact map is smoothed over.
   int mapKernel() const;
-  double rotationInformation(const cv::Mat& map) const;
   double stable_area_ = 0.0;
   cv::Point2d stable_centroid_;
 

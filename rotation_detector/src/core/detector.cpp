@@ -148,7 +148,7 @@ void RotationDetector::reset()
   last_motion_ = -1.0;
   stable_positions_.clear();
   contact_ids_.clear();
-  contact_mask_.release();
+  contact_.clearMask();
   last_ = Result();
 }
 
@@ -157,21 +157,59 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
   Result r = last_;
   r.rereferenced = false;
   r.error = InputError::kNone;
+  cv::Mat bgr, gray;
+  if (!convertInput(image, r, bgr, gray))
+  {
+    return r;
+  }
+  if (size_ != image.size())
+  {
+    const bool had = size_.area() > 0;
+    reset();
+    size_ = image.size();
+    r = Result();
+    r.rereferenced = had;
+  }
+  if (!markers_.learnt() || reference_.empty())
+  {
+    return addReferenceFrame(bgr, gray, stamp, r.rereferenced);
+  }
+
+  const std::vector<Blob> blobs = markers_.detect(gray, &dots_);
+  tracker_.update(blobs, 0.5 * markers_.spacing());
+  r.markers_tracked = tracker_.found();
+  ++r.frame;
+  contact_.update(bgr, reference_u8_, dots_, reference_dots_, mapKernel(), config_.contact_threshold,
+                  config_.contact_min_area * size_.area(), last_.state == State::kNoContact);
+  r.contact_area = cv::countNonZero(contact_.mask());
+  const bool touching = r.contact_area >= config_.contact_min_area * size_.area();
+  advanceContact(r, touching, bgr, stamp);
+  releaseIfLetGo(r, touching);
+  if (r.state == State::kStable || r.state == State::kRotating || r.state == State::kTranslating)
+  {
+    measure(r, stamp);
+  }
+  r.referenced = true;
+  last_ = r;
+  return r;
+}
+
+bool RotationDetector::convertInput(const cv::Mat& image, Result& r, cv::Mat& bgr, cv::Mat& gray)
+{
   if (image.empty())
   {
     r.error = InputError::kEmpty;
-    return r;
+    return false;
   }
   if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3))
   {
     r.error = InputError::kBadType;
-    return r;
+    return false;
   }
-  // `gray` and `bgr` may be views of the caller's buffer (often a ROS message): locals, gone with this call. The
-  // members (gray_, work_, ...) only ever hold the detector's own buffers, so no later frame writes into, or
-  // reads from, memory the caller has freed (issue 12: a mono8 frame kept in gray_, then a bgr8 one converted
-  // into it).
-  cv::Mat bgr, gray;
+  // `gray` and `bgr` may be views of the caller's buffer (often a ROS message): the caller's locals, gone with
+  // process(). The members (gray_, work_, ...) only ever hold the detector's own buffers, so no later frame writes
+  // into, or reads from, memory the caller has freed (issue 12: a mono8 frame kept in gray_, then a bgr8 one
+  // converted into it).
   if (image.channels() == 1)
   {
     gray = image;
@@ -187,127 +225,109 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
   if (mean < 5.0 || mean > 250.0)
   {
     r.error = mean < 5.0 ? InputError::kBlack : InputError::kSaturated;
-    return r;
+    return false;
   }
-  if (size_ != image.size())
-  {
-    const bool had = size_.area() > 0;
-    reset();
-    size_ = image.size();
-    r = Result();
-    r.rereferenced = had;
-  }
+  return true;
+}
 
-  if (!markers_.learnt() || reference_.empty())
+Result RotationDetector::addReferenceFrame(const cv::Mat& bgr, const cv::Mat& gray, double stamp, bool rereferenced)
+{
+  cv::Mat f;
+  bgr.convertTo(f, CV_32FC3);
+  if (reference_sum_.empty())
   {
-    cv::Mat f;
-    bgr.convertTo(f, CV_32FC3);
-    if (reference_sum_.empty())
-    {
-      reference_sum_ = cv::Mat::zeros(bgr.size(), CV_32FC3);
-    }
-    reference_sum_ += f;
-    reference_grays_.push_back(gray.clone());  // a copy: gray may be the caller's buffer
-    if (++reference_count_ >= config_.reference_frames)
-    {
-      takeReference(stamp);
-    }
-    const bool rereferenced = r.rereferenced;
-    r = Result();
-    r.referenced = !reference_.empty();
-    r.reference_error = reference_error_;
-    r.reference_detail = reference_detail_;
-    r.reference_refusals = reference_refusals_;
-    last_ = r;
-    r.rereferenced = rereferenced;
-    return r;
+    reference_sum_ = cv::Mat::zeros(bgr.size(), CV_32FC3);
   }
-
-  const std::vector<Blob> blobs = markers_.detect(gray, &dots_);
-  tracker_.update(blobs, 0.5 * markers_.spacing());
-  r.markers_tracked = tracker_.found();
-  ++r.frame;
-  updateContact(bgr, dots_);
-  r.contact_area = cv::countNonZero(contact_mask_);
-  const bool touching = r.contact_area >= config_.contact_min_area * size_.area();
-
-  switch (r.state)
+  reference_sum_ += f;
+  reference_grays_.push_back(gray.clone());  // a copy: gray may be the caller's buffer
+  if (++reference_count_ >= config_.reference_frames)
   {
-    case State::kNoContact:
-      contact_run_ = touching ? contact_run_ + 1 : 0;
-      if (contact_run_ >= config_.contact_frames)
-      {
-        r.state = State::kContact;
-        r.contact_stamp = stamp;
-        contact_frame_count_ = contact_run_;
-        last_motion_ = -1.0;
-        release_run_ = 0;
-      }
-      else if (config_.drift_rate > 0)
-      {
-        // Nothing touches: let the reference follow slow lighting drift.
-        bgr.convertTo(work_, CV_32FC3);
-        cv::accumulateWeighted(work_, reference_, config_.drift_rate);
-        reference_.convertTo(reference_u8_, CV_8UC3);
-      }
-      break;
-    case State::kContact:
-    {
-      ++contact_frame_count_;
-      // Motion of the markers inside the contact, frame to frame.
-      double sum = 0.0;
-      int n = 0;
-      for (const Track& t : tracker_.tracks())
-      {
-        const cv::Point ip(cvRound(t.position.x), cvRound(t.position.y));
-        if (t.found && ip.inside(cv::Rect(0, 0, size_.width, size_.height)) && contact_mask_.at<uint8_t>(ip))
-        {
-          sum += cv::norm(t.velocity);
-          ++n;
-        }
-      }
-      const double motion = n ? sum / n : 0.0;
-      const bool steady = last_motion_ >= 0 && motion < config_.stable_motion &&
-                          std::abs(motion - last_motion_) < config_.stable_motion;
-      last_motion_ = motion;
-      if ((contact_frame_count_ >= config_.soft_stable_frames && steady) ||
-          contact_frame_count_ >= config_.hard_stable_frames)
-      {
-        r.state = State::kStable;
-        r.stable_stamp = stamp;
-        enterStable(stamp);
-      }
-      break;
-    }
-    default:
-      break;
+    takeReference(stamp);
   }
-
-  if (r.state != State::kNoContact)
-  {
-    release_run_ = touching ? 0 : release_run_ + 1;
-    if (release_run_ >= config_.release_frames)
-    {
-      // Let go: back to waiting for contact; `unstable` stays latched until reset().
-      const bool unstable = r.unstable;
-      r = Result();
-      r.referenced = true;
-      r.unstable = unstable;
-      r.frame = last_.frame + 1;
-      r.markers_tracked = tracker_.found();
-      contact_run_ = onset_run_ = 0;
-      stable_positions_.clear();
-      contact_ids_.clear();
-    }
-  }
-
-  if (r.state == State::kStable || r.state == State::kRotating || r.state == State::kTranslating)
-  {
-    measure(r, stamp);
-  }
-  r.referenced = true;
+  Result r;
+  r.referenced = !reference_.empty();
+  r.reference_error = reference_error_;
+  r.reference_detail = reference_detail_;
+  r.reference_refusals = reference_refusals_;
   last_ = r;
+  r.rereferenced = rereferenced;
   return r;
+}
+
+void RotationDetector::advanceContact(Result& r, bool touching, const cv::Mat& bgr, double stamp)
+{
+  if (r.state == State::kNoContact)
+  {
+    contact_run_ = touching ? contact_run_ + 1 : 0;
+    if (contact_run_ >= config_.contact_frames)
+    {
+      r.state = State::kContact;
+      r.contact_stamp = stamp;
+      contact_frame_count_ = contact_run_;
+      last_motion_ = -1.0;
+      release_run_ = 0;
+    }
+    else if (config_.drift_rate > 0)
+    {
+      // Nothing touches: let the reference follow slow lighting drift.
+      bgr.convertTo(work_, CV_32FC3);
+      cv::accumulateWeighted(work_, reference_, config_.drift_rate);
+      reference_.convertTo(reference_u8_, CV_8UC3);
+    }
+  }
+  else if (r.state == State::kContact)
+  {
+    ++contact_frame_count_;
+    const double motion = contactMotion();
+    const bool steady =
+        last_motion_ >= 0 && motion < config_.stable_motion && std::abs(motion - last_motion_) < config_.stable_motion;
+    last_motion_ = motion;
+    if ((contact_frame_count_ >= config_.soft_stable_frames && steady) ||
+        contact_frame_count_ >= config_.hard_stable_frames)
+    {
+      r.state = State::kStable;
+      r.stable_stamp = stamp;
+      enterStable(stamp);
+    }
+  }
+}
+
+double RotationDetector::contactMotion() const
+{
+  double sum = 0.0;
+  int n = 0;
+  for (const Track& t : tracker_.tracks())
+  {
+    const cv::Point ip(cvRound(t.position.x), cvRound(t.position.y));
+    if (t.found && ip.inside(cv::Rect(0, 0, size_.width, size_.height)) && contact_.mask().at<uint8_t>(ip))
+    {
+      sum += cv::norm(t.velocity);
+      ++n;
+    }
+  }
+  return n ? sum / n : 0.0;
+}
+
+void RotationDetector::releaseIfLetGo(Result& r, bool touching)
+{
+  if (r.state == State::kNoContact)
+  {
+    return;
+  }
+  release_run_ = touching ? 0 : release_run_ + 1;
+  if (release_run_ >= config_.release_frames)
+  {
+    // Let go: back to waiting for contact; `unstable` stays latched until reset().
+    const bool unstable = r.unstable;
+    r = Result();
+    r.referenced = true;
+    r.unstable = unstable;
+    r.frame = last_.frame + 1;
+    r.markers_tracked = tracker_.found();
+    contact_run_ = onset_run_ = 0;
+    stable_positions_.clear();
+    contact_ids_.clear();
+  }
 }
 
 void RotationDetector::takeReference(double stamp)
@@ -348,7 +368,7 @@ void RotationDetector::takeReference(double stamp)
   }
   cv::dilate(reference_dots_, reference_dots_, cv::Mat(), cv::Point(-1, -1), 2);
   tracker_.reset(blobs);
-  noise_ = 2.0;
+  contact_.resetNoise();
   reference_error_ = ReferenceError::kNone;
   reference_detail_.clear();
   grid_changed_run_ = 0;
@@ -428,108 +448,6 @@ ReferenceError RotationDetector::checkReference(const GridStats& g, double chang
   return ReferenceError::kNone;
 }
 
-void RotationDetector::updateContact(const cv::Mat& bgr, const cv::Mat& dot_mask)
-{
-  // Flicker: a global gain between the frame and the reference, from a sparse robust sample.
-  std::vector<float> ratios;
-  ratios.reserve(1200);
-  const int step = std::max(4, static_cast<int>(std::sqrt(size_.area() / 1000.0)));
-  for (int y = step / 2; y < size_.height; y += step)
-  {
-    const cv::Vec3b* a = bgr.ptr<cv::Vec3b>(y);
-    const cv::Vec3b* b = reference_u8_.ptr<cv::Vec3b>(y);
-    for (int x = step / 2; x < size_.width; x += step)
-    {
-      const float ref = b[x][0] + b[x][1] + b[x][2];
-      if (ref > 30)
-      {
-        ratios.push_back((a[x][0] + a[x][1] + a[x][2]) / ref);
-      }
-    }
-  }
-  double gain = 1.0;
-  if (!ratios.empty())
-  {
-    std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
-    gain = ratios[ratios.size() / 2];
-  }
-  cv::Mat scaled;
-  reference_u8_.convertTo(scaled, CV_8UC3, gain);
-  cv::absdiff(bgr, scaled, work_);
-  // Contact map: the largest change over the colour channels (the paper), with the dots masked out.
-  cv::Mat channels[3];
-  cv::split(work_, channels);
-  cv::max(channels[0], channels[1], diff_);
-  cv::max(diff_, channels[2], diff_);
-  cv::Mat dots;
-  cv::dilate(dot_mask, dots, cv::Mat(), cv::Point(-1, -1), 2);
-  cv::bitwise_or(dots, reference_dots_, dots);
-  diff_.setTo(0, dots);
-  cv::bitwise_not(dots, valid_);
-  // Smooth over the valid pixels only, so that masked dots leave no holes.
-  const int k = mapKernel();
-  cv::blur(diff_, smooth_, cv::Size(k, k));
-  cv::blur(valid_, norm_, cv::Size(k, k));
-  cv::Mat smooth_f, norm_f;
-  smooth_.convertTo(smooth_f, CV_32F);
-  norm_.convertTo(norm_f, CV_32F, 1.0 / 255.0);
-  smooth_f /= cv::max(norm_f, 0.05f);
-
-  map_scale_ = std::min(1.0, 160.0 / size_.width);
-  cv::resize(smooth_f, map_small_, cv::Size(), map_scale_, map_scale_, cv::INTER_AREA);
-  // Where the map is free of the dots' masks (their edges would add a grid of false gradients).
-  cv::Mat far_from_dots;
-  cv::erode(valid_, far_from_dots, cv::Mat(), cv::Point(-1, -1), 2);
-  cv::resize(far_from_dots, map_valid_, map_small_.size(), 0, 0, cv::INTER_AREA);
-  cv::compare(map_valid_, 250, map_valid_, cv::CMP_GE);
-
-  double threshold = config_.contact_threshold;
-  if (threshold <= 0)
-  {
-    threshold = std::max(6.0, 4.0 * noise_);
-  }
-  cv::Mat mask;
-  cv::compare(smooth_f, threshold, mask, cv::CMP_GT);
-  cv::morphologyEx(mask, mask, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5)));
-  std::vector<std::vector<cv::Point>> contours;
-  cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
-  contact_mask_ = cv::Mat::zeros(size_, CV_8U);
-  const double min_area = config_.contact_min_area * size_.area();
-  for (size_t i = 0; i < contours.size(); ++i)
-  {
-    if (cv::contourArea(contours[i]) >= 0.5 * min_area)
-    {
-      cv::drawContours(contact_mask_, contours, static_cast<int>(i), cv::Scalar(255), cv::FILLED);
-    }
-  }
-  if (last_.state == State::kNoContact && cv::countNonZero(contact_mask_) == 0)
-  {
-    // Learn the noise of the contact map while nothing touches: the 99th percentile of the smoothed map.
-    cv::Mat small;
-    smooth_f.convertTo(small, CV_8U);
-    int hist[256] = { 0 };
-    for (int y = 0; y < small.rows; y += 2)
-    {
-      const uint8_t* row = small.ptr<uint8_t>(y);
-      for (int x = 0; x < small.cols; x += 2)
-      {
-        ++hist[row[x]];
-      }
-    }
-    int total = 0;
-    for (int v : hist)
-      total += v;
-    int count = 0, level = 0;
-    for (; level < 255; ++level)
-    {
-      count += hist[level];
-      if (count >= 0.99 * total)
-        break;
-    }
-    noise_ = 0.9 * noise_ + 0.1 * (level / 2.0);
-  }
-}
-
 void RotationDetector::enterStable(double stamp)
 {
   (void)stamp;
@@ -538,7 +456,7 @@ void RotationDetector::enterStable(double stamp)
   contact_ids_.clear();
   contact_weights_.clear();
   cv::Mat dilated, inside;
-  cv::dilate(contact_mask_, dilated, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(7, 7)));
+  cv::dilate(contact_.mask(), dilated, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(7, 7)));
   // Depth inside the contact: the stick region is its interior, the rim lags behind.
   cv::distanceTransform(dilated, inside, cv::DIST_L2, 3);
   const double depth_scale = std::max(1.0, config_.stick_depth * markers_.spacing());
@@ -553,7 +471,7 @@ void RotationDetector::enterStable(double stamp)
       contact_weights_.push_back(w * w * w * w);
     }
   }
-  const Orientation region = regionOrientation(contact_mask_);
+  const Orientation region = regionOrientation(contact_.mask());
   stable_centroid_ = region.centroid;
   stable_area_ = region.area;
   // Markers count as inside when they sit a quarter spacing or more inside the contact: a thin edge (a pen,
@@ -566,58 +484,12 @@ void RotationDetector::enterStable(double stamp)
   }
   use_markers_ = deep >= config_.min_contact_markers;
   // The imprint's reference: the map over the contact's box (a margin of a few pixels around it).
-  imprint_tracking_ = false;
-  if (!contact_mask_.empty() && stable_area_ > 0)
+  imprint_.stop();
+  if (!contact_.mask().empty() && stable_area_ > 0)
   {
-    const cv::Rect full = cv::boundingRect(contact_mask_);
-    const int margin = 3;
-    const cv::Rect box =
-        cv::Rect(static_cast<int>(full.x * map_scale_) - margin, static_cast<int>(full.y * map_scale_) - margin,
-                 static_cast<int>(full.width * map_scale_) + 2 * margin,
-                 static_cast<int>(full.height * map_scale_) + 2 * margin) &
-        cv::Rect(0, 0, map_small_.cols, map_small_.rows);
-    if (box.width >= 8 && box.height >= 8)
-    {
-      stable_map_ = map_small_(box).clone();
-      imprint_warp_ = (cv::Mat_<float>(2, 3) << 1, 0, box.x, 0, 1, box.y);
-      imprint_information_ = rotationInformation(stable_map_);
-      cv::Scalar mean, dev;
-      cv::meanStdDev(stable_map_, mean, dev);
-      imprint_variance_ = dev[0] * dev[0];
-      imprint_tracking_ = imprint_information_ > 0;
-    }
+    imprint_.start(contact_.mask(), contact_.small(), contact_.scale(), mapKernel());
   }
   onset_run_ = 0;
-}
-
-double RotationDetector::rotationInformation(const cv::Mat& map) const
-{
-  // Fisher information of the angle in the registration (rotation and shift), per unit pixel noise variance:
-  // the Schur complement of the shift in J^T J, with J = [grad . (-y, x), grad] about the box centre. A box of
-  // straight edges or texture holds much of it, a round blob little.
-  cv::Mat gx, gy;
-  cv::Sobel(map, gx, CV_32F, 1, 0, 3, 1.0 / 8);
-  cv::Sobel(map, gy, CV_32F, 0, 1, 3, 1.0 / 8);
-  const double cx = 0.5 * (map.cols - 1), cy = 0.5 * (map.rows - 1);
-  cv::Matx33d f = cv::Matx33d::zeros();
-  for (int y = 1; y < map.rows - 1; ++y)
-  {
-    const float* px = gx.ptr<float>(y);
-    const float* py = gy.ptr<float>(y);
-    for (int x = 1; x < map.cols - 1; ++x)
-    {
-      const cv::Vec3d j(-(y - cy) * px[x] + (x - cx) * py[x], px[x], py[x]);
-      f += j * j.t();
-    }
-  }
-  cv::Matx33d inverse;
-  if (cv::invert(f, inverse, cv::DECOMP_SVD) == 0 || !(inverse(0, 0) > 0))
-  {
-    return 0.0;
-  }
-  // The map is smoothed over k x k pixels before it is downsized: neighbouring pixels share their noise.
-  const double k = std::max(1.0, mapKernel() * map_scale_);
-  return 1.0 / (inverse(0, 0) * k * k);
 }
 
 int RotationDetector::mapKernel() const
@@ -625,46 +497,11 @@ int RotationDetector::mapKernel() const
   return std::max(3, static_cast<int>(markers_.spacing() * 0.3) | 1);
 }
 
-bool RotationDetector::trackImprint(Result& r)
-{
-  // An imprint that is leaving (the object slides out, the contact shrinks) no longer shows its turn.
-  if (!imprint_tracking_ || r.contact_area < 0.5 * stable_area_)
-  {
-    return false;
-  }
-  // Enhanced correlation coefficient (Evangelidis and Psarakis 2008): the rotation and shift that map the stable
-  // imprint onto this frame's, from the last one. Its correlation says whether the imprint is still the same.
-  cv::Mat warp = imprint_warp_.clone();
-  double correlation = 0.0;
-  try
-  {
-    correlation = cv::findTransformECC(stable_map_, map_small_, warp, cv::MOTION_EUCLIDEAN,
-                                       cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-4),
-                                       cv::noArray(), 3);
-  }
-  catch (const cv::Exception&)
-  {
-    return false;  // did not converge (a flat or vanished imprint)
-  }
-  if (!(correlation >= config_.min_imprint_quality))
-  {
-    return false;
-  }
-  imprint_warp_ = warp;
-  r.imprint_quality = correlation;
-  r.imprint_angle = std::atan2(warp.at<float>(1, 0), warp.at<float>(0, 0));
-  // The residual's share of the map's variance is 1 - rho^2 of the correlation.
-  const double noise = std::max(1e-6, (1.0 - correlation * correlation) * imprint_variance_);
-  r.imprint_sigma = std::sqrt(noise / imprint_information_);
-  return true;
-}
-
 void RotationDetector::measure(Result& r, double stamp)
 {
   const auto& tracks = tracker_.tracks();
-  std::vector<cv::Point2d> from, to;
+  std::vector<cv::Point2d> from, to, m0;
   std::vector<double> weights;
-  std::vector<cv::Point2d> m0;
   for (size_t k = 0; k < contact_ids_.size(); ++k)
   {
     const Track& t = tracks[contact_ids_[k]];
@@ -677,93 +514,109 @@ void RotationDetector::measure(Result& r, double stamp)
     }
   }
   r.contact_markers = static_cast<int>(from.size());
-  const double spacing = markers_.spacing();
   const TranslationFit shift = fitTranslation(from, to);
   r.translation = shift.mean;
 
   double angle = 0.0;
   bool rotation_seen = false;
   r.marker_angle = r.marker_sigma = r.imprint_angle = r.imprint_sigma = r.imprint_quality = 0.0;
-  const bool imprint = trackImprint(r);
+  // An imprint that is leaving (the object slides out, the contact shrinks) no longer shows its turn.
+  const bool imprint =
+      r.contact_area >= 0.5 * stable_area_ && imprint_.track(contact_.small(), config_.min_imprint_quality,
+                                                             r.imprint_angle, r.imprint_sigma, r.imprint_quality);
   if (use_markers_ && r.contact_markers >= 2)
   {
     r.method = Method::kMarkers;
-    if (config_.estimator == Estimator::kRigid)
-    {
-      const RigidFit fit = fitRigid(from, to, weights, config_.outlier * spacing);
-      angle = fit.angle;
-      r.marker_angle = angle;
-      r.marker_sigma = rigidAngleSigma(from, weights, fit);
-      r.center_of_rotation = fit.hasCenter(0.5 * M_PI / 180.0) ? fit.center() : fit.centroid_from;
-      const AngleVote vote = voteAngle(from, to, r.center_of_rotation);
-      r.direction_confidence =
-          vote.valid ? (std::signbit(vote.angle) == std::signbit(angle) ? vote.confidence : 1.0 - vote.confidence)
-                     : 0.0;
-      rotation_seen = std::abs(angle) >= config_.onset_angle;
-    }
-    else
-    {
-      const CenterFit center = fitCenter(from, to);
-      if (center.valid)
-      {
-        const AngleVote vote = voteAngle(from, to, center.center);
-        r.center_of_rotation = center.center;
-        r.direction_confidence = vote.confidence;
-        // A near-even split is the paper's radial/static false positive: not rotating.
-        angle = vote.valid && vote.confidence >= 0.6 ? vote.angle : 0.0;
-      }
-      // The paper's onset: d1 = Ms - M0 and d2 = Mc - M0 differ in direction, or |Mc - Ms| is large.
-      int over = 0;
-      for (size_t i = 0; i < from.size(); ++i)
-      {
-        const cv::Point2d d1 = from[i] - m0[i], d2 = to[i] - m0[i];
-        bool hit = cv::norm(to[i] - from[i]) >= config_.paper_onset_magnitude;
-        if (cv::norm(d1) > 1.0 && cv::norm(d2) > 1.0)
-        {
-          const double c = d1.dot(d2) / (cv::norm(d1) * cv::norm(d2));
-          hit = hit || std::acos(std::max(-1.0, std::min(1.0, c))) >= config_.paper_onset_vector_angle;
-        }
-        over += hit ? 1 : 0;
-      }
-      rotation_seen = !from.empty() && over >= config_.paper_onset_fraction * from.size() && angle != 0.0;
-    }
+    measureMarkers(r, from, to, weights, m0, angle, rotation_seen);
+  }
+  else if (imprint)
+  {
+    // Too few markers inside: follow the imprint of the contact region instead.
+    r.method = Method::kContour;
+    angle = r.imprint_angle;
+    r.center_of_rotation = stable_centroid_;
+    r.direction_confidence = 1.0;
+    rotation_seen = std::abs(angle) >= config_.contour_onset_angle;
   }
   else
   {
-    // Too few markers inside: follow the imprint of the contact region instead.
-    if (imprint)
-    {
-      r.method = Method::kContour;
-      angle = r.imprint_angle;
-      r.center_of_rotation = stable_centroid_;
-      r.direction_confidence = 1.0;
-      rotation_seen = std::abs(angle) >= config_.contour_onset_angle;
-    }
-    else
-    {
-      r.method = Method::kNone;
-    }
+    r.method = Method::kNone;
   }
-
   if (r.method == Method::kMarkers && imprint)
   {
-    if (std::abs(angle) >= config_.slip_check_angle && (r.imprint_angle > 0) == (angle > 0) &&
-        std::abs(r.imprint_angle) - std::abs(angle) > config_.slip_margin)
-    {
-      // Rotational slip: the object (its imprint) turns on while the gel's markers stay behind.
-      angle = r.imprint_angle;
-      r.method = Method::kContour;
-    }
-    else if (r.marker_sigma > 0 && std::isfinite(r.marker_sigma))
-    {
-      // Both see the same turn: the markers (whose rim lags) and the imprint (weak on a round, smooth one),
-      // weighted by the inverse of their variances (the rigid estimator only). The onset stays the markers'.
-      const double wm = 1.0 / (r.marker_sigma * r.marker_sigma), wi = 1.0 / (r.imprint_sigma * r.imprint_sigma);
-      angle = (wm * angle + wi * r.imprint_angle) / (wm + wi);
-    }
+    fuseImprint(r, angle);
   }
+  decide(r, angle, rotation_seen, shift.magnitude >= config_.onset_translation * markers_.spacing(), stamp);
+}
 
-  const bool shifted = shift.magnitude >= config_.onset_translation * spacing;
+void RotationDetector::measureMarkers(Result& r, const std::vector<cv::Point2d>& from,
+                                      const std::vector<cv::Point2d>& to, const std::vector<double>& weights,
+                                      const std::vector<cv::Point2d>& m0, double& angle, bool& rotation_seen) const
+{
+  if (config_.estimator == Estimator::kRigid)
+  {
+    const RigidFit fit = fitRigid(from, to, weights, config_.outlier * markers_.spacing());
+    angle = fit.angle;
+    r.marker_angle = angle;
+    r.marker_sigma = rigidAngleSigma(from, weights, fit);
+    r.center_of_rotation = fit.hasCenter(0.5 * M_PI / 180.0) ? fit.center() : fit.centroid_from;
+    const AngleVote vote = voteAngle(from, to, r.center_of_rotation);
+    r.direction_confidence =
+        vote.valid ? (std::signbit(vote.angle) == std::signbit(angle) ? vote.confidence : 1.0 - vote.confidence) : 0.0;
+    rotation_seen = std::abs(angle) >= config_.onset_angle;
+    return;
+  }
+  const CenterFit center = fitCenter(from, to);
+  if (center.valid)
+  {
+    const AngleVote vote = voteAngle(from, to, center.center);
+    r.center_of_rotation = center.center;
+    r.direction_confidence = vote.confidence;
+    // A near-even split is the paper's radial/static false positive: not rotating.
+    angle = vote.valid && vote.confidence >= 0.6 ? vote.angle : 0.0;
+  }
+  rotation_seen = paperOnset(from, to, m0) && angle != 0.0;
+}
+
+bool RotationDetector::paperOnset(const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to,
+                                  const std::vector<cv::Point2d>& m0) const
+{
+  // d1 = Ms - M0 and d2 = Mc - M0 differ in direction, or |Mc - Ms| is large.
+  int over = 0;
+  for (size_t i = 0; i < from.size(); ++i)
+  {
+    const cv::Point2d d1 = from[i] - m0[i], d2 = to[i] - m0[i];
+    bool hit = cv::norm(to[i] - from[i]) >= config_.paper_onset_magnitude;
+    if (cv::norm(d1) > 1.0 && cv::norm(d2) > 1.0)
+    {
+      const double c = d1.dot(d2) / (cv::norm(d1) * cv::norm(d2));
+      hit = hit || std::acos(std::max(-1.0, std::min(1.0, c))) >= config_.paper_onset_vector_angle;
+    }
+    over += hit ? 1 : 0;
+  }
+  return !from.empty() && over >= config_.paper_onset_fraction * from.size();
+}
+
+void RotationDetector::fuseImprint(Result& r, double& angle) const
+{
+  if (std::abs(angle) >= config_.slip_check_angle && (r.imprint_angle > 0) == (angle > 0) &&
+      std::abs(r.imprint_angle) - std::abs(angle) > config_.slip_margin)
+  {
+    // Rotational slip: the object (its imprint) turns on while the gel's markers stay behind.
+    angle = r.imprint_angle;
+    r.method = Method::kContour;
+  }
+  else if (r.marker_sigma > 0 && std::isfinite(r.marker_sigma))
+  {
+    // Both see the same turn: the markers (whose rim lags) and the imprint (weak on a round, smooth one),
+    // weighted by the inverse of their variances (the rigid estimator only). The onset stays the markers'.
+    const double wm = 1.0 / (r.marker_sigma * r.marker_sigma), wi = 1.0 / (r.imprint_sigma * r.imprint_sigma);
+    angle = (wm * angle + wi * r.imprint_angle) / (wm + wi);
+  }
+}
+
+void RotationDetector::decide(Result& r, double angle, bool rotation_seen, bool shifted, double stamp)
+{
   if (r.state == State::kStable)
   {
     onset_run_ = (rotation_seen || shifted) ? onset_run_ + 1 : 0;
@@ -778,16 +631,9 @@ void RotationDetector::measure(Result& r, double stamp)
   {
     r.state = rotation_seen || (!shifted && r.state == State::kRotating) ? State::kRotating : State::kTranslating;
   }
-  if (r.state == State::kStable)
-  {
-    // Before the onset the markers' measurement is reported as it is (the state says it is no rotation yet);
-    // the contour method's is too noisy below its onset threshold.
-    r.angle = r.method == Method::kMarkers ? angle : 0.0;
-  }
-  else
-  {
-    r.angle = angle;
-  }
+  // Before the onset the markers' measurement is reported as it is (the state says it is no rotation yet); the
+  // contour method's is too noisy below its onset threshold.
+  r.angle = r.state == State::kStable && r.method != Method::kMarkers ? 0.0 : angle;
   if (r.state == State::kRotating && std::abs(r.angle) >= config_.rotation_threshold)
   {
     r.unstable = true;

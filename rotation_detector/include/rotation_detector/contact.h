@@ -1,0 +1,74 @@
+#pragma once
+/**
+ * The contact map and the imprint registration of the rotation detector (ROS-free; OpenCV only).
+ *
+ * ContactMap: per frame, the change against the reference M0 (a global flicker gain taken out, the markers' dots
+ * masked out, smoothed over the valid pixels), the contact mask where it exceeds a threshold (learnt from the noise
+ * while nothing touches), and the map at ~160 px wide for the imprint.
+ *
+ * ImprintRegistration: the map's box at stable contact, registered (rotation and shift, ECC) against each later
+ * map, with the Fisher information of the angle, so that the imprint follows the object itself.
+ */
+#include <opencv2/core.hpp>
+
+namespace rotation_detector
+{
+class ContactMap
+{
+public:
+  /// Forgets the learnt noise (a new reference).
+  void resetNoise() { noise_ = 2.0; }
+
+  /**
+   * The contact in @p bgr against @p reference (CV_8UC3, same size). @p dots and @p reference_dots mask the
+   * markers of this frame and of the reference; @p kernel (odd px) is the smoothing; @p threshold the map level of
+   * contact (<= 0: from the noise); regions under half of @p min_area px are dropped. With @p learn_noise (nothing
+   * touched so far) an empty mask updates the noise.
+   */
+  void update(const cv::Mat& bgr, const cv::Mat& reference, const cv::Mat& dots, const cv::Mat& reference_dots,
+              int kernel, double threshold, double min_area, bool learn_noise);
+
+  const cv::Mat& mask() const { return mask_; }  ///< CV_8U, 255 in contact
+  const cv::Mat& small() const { return small_; }  ///< CV_32F, the map at ~160 px wide
+  double scale() const { return scale_; }          ///< small() / full size
+  double noise() const { return noise_; }
+  void clearMask() { mask_.release(); }
+
+private:
+  static double flickerGain(const cv::Mat& bgr, const cv::Mat& reference);
+  void learnNoise(const cv::Mat& smooth);
+
+  double noise_ = 2.0;
+  double scale_ = 1.0;
+  cv::Mat work_, diff_, valid_, smooth_, norm_, mask_, small_;
+};
+
+class ImprintRegistration
+{
+public:
+  /// The imprint's template: @p map (ContactMap::small()) over the box of @p mask (full size) scaled by @p scale,
+  /// a few pixels of margin around it; @p kernel is the map's smoothing (px, full size). False (not tracking) when
+  /// the box is too small or holds no information on the angle.
+  bool start(const cv::Mat& mask, const cv::Mat& map, double scale, int kernel);
+  void stop() { tracking_ = false; }
+  bool tracking() const { return tracking_; }
+
+  /**
+   * Registers @p map against the template from the last warp. On success (correlation >= @p min_quality) returns
+   * true with the angle (rad), its standard deviation and the correlation.
+   */
+  bool track(const cv::Mat& map, double min_quality, double& angle, double& sigma, double& quality);
+
+  /// Fisher information of the angle of a registration of @p map (rotation and shift), per unit pixel noise
+  /// variance, for noise shared over @p kernel x @p kernel pixels.
+  static double rotationInformation(const cv::Mat& map, double kernel);
+
+private:
+  cv::Mat template_;          // CV_32F, the contact's box of the map at stable contact
+  cv::Mat warp_;              // CV_32F 2x3, template -> current map, the last registration
+  double information_ = 0.0;  // per unit noise variance: 1 / var(angle) of the registration
+  double variance_ = 0.0;     // of the template's values
+  bool tracking_ = false;
+};
+
+}  // namespace rotation_detector

@@ -1,0 +1,201 @@
+#include "rotation_detector/contact.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+namespace rotation_detector
+{
+double ContactMap::flickerGain(const cv::Mat& bgr, const cv::Mat& reference)
+{
+  // Flicker: a global gain between the frame and the reference, from a sparse robust sample.
+  std::vector<float> ratios;
+  ratios.reserve(1200);
+  const int step = std::max(4, static_cast<int>(std::sqrt(bgr.size().area() / 1000.0)));
+  for (int y = step / 2; y < bgr.rows; y += step)
+  {
+    const cv::Vec3b* a = bgr.ptr<cv::Vec3b>(y);
+    const cv::Vec3b* b = reference.ptr<cv::Vec3b>(y);
+    for (int x = step / 2; x < bgr.cols; x += step)
+    {
+      const float ref = b[x][0] + b[x][1] + b[x][2];
+      if (ref > 30)
+      {
+        ratios.push_back((a[x][0] + a[x][1] + a[x][2]) / ref);
+      }
+    }
+  }
+  if (ratios.empty())
+  {
+    return 1.0;
+  }
+  std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+  return ratios[ratios.size() / 2];
+}
+
+void ContactMap::update(const cv::Mat& bgr, const cv::Mat& reference, const cv::Mat& dots_now,
+                        const cv::Mat& reference_dots, int kernel, double threshold, double min_area, bool learn_noise)
+{
+  cv::Mat scaled;
+  reference.convertTo(scaled, CV_8UC3, flickerGain(bgr, reference));
+  cv::absdiff(bgr, scaled, work_);
+  // Contact map: the largest change over the colour channels (the paper), with the dots masked out.
+  cv::Mat channels[3];
+  cv::split(work_, channels);
+  cv::max(channels[0], channels[1], diff_);
+  cv::max(diff_, channels[2], diff_);
+  cv::Mat dots;
+  cv::dilate(dots_now, dots, cv::Mat(), cv::Point(-1, -1), 2);
+  cv::bitwise_or(dots, reference_dots, dots);
+  diff_.setTo(0, dots);
+  cv::bitwise_not(dots, valid_);
+  // Smooth over the valid pixels only, so that masked dots leave no holes.
+  cv::blur(diff_, smooth_, cv::Size(kernel, kernel));
+  cv::blur(valid_, norm_, cv::Size(kernel, kernel));
+  cv::Mat smooth_f, norm_f;
+  smooth_.convertTo(smooth_f, CV_32F);
+  norm_.convertTo(norm_f, CV_32F, 1.0 / 255.0);
+  smooth_f /= cv::max(norm_f, 0.05f);
+
+  scale_ = std::min(1.0, 160.0 / bgr.cols);
+  cv::resize(smooth_f, small_, cv::Size(), scale_, scale_, cv::INTER_AREA);
+
+  if (threshold <= 0)
+  {
+    threshold = std::max(6.0, 4.0 * noise_);
+  }
+  cv::Mat mask;
+  cv::compare(smooth_f, threshold, mask, cv::CMP_GT);
+  cv::morphologyEx(mask, mask, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5)));
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  mask_ = cv::Mat::zeros(bgr.size(), CV_8U);
+  for (size_t i = 0; i < contours.size(); ++i)
+  {
+    if (cv::contourArea(contours[i]) >= 0.5 * min_area)
+    {
+      cv::drawContours(mask_, contours, static_cast<int>(i), cv::Scalar(255), cv::FILLED);
+    }
+  }
+  if (learn_noise && cv::countNonZero(mask_) == 0)
+  {
+    learnNoise(smooth_f);
+  }
+}
+
+void ContactMap::learnNoise(const cv::Mat& smooth)
+{
+  // The noise of the contact map while nothing touches: the 99th percentile of the smoothed map.
+  cv::Mat small;
+  smooth.convertTo(small, CV_8U);
+  int hist[256] = { 0 };
+  for (int y = 0; y < small.rows; y += 2)
+  {
+    const uint8_t* row = small.ptr<uint8_t>(y);
+    for (int x = 0; x < small.cols; x += 2)
+    {
+      ++hist[row[x]];
+    }
+  }
+  int total = 0;
+  for (int v : hist)
+    total += v;
+  int count = 0, level = 0;
+  for (; level < 255; ++level)
+  {
+    count += hist[level];
+    if (count >= 0.99 * total)
+      break;
+  }
+  noise_ = 0.9 * noise_ + 0.1 * (level / 2.0);
+}
+
+bool ImprintRegistration::start(const cv::Mat& mask, const cv::Mat& map, double scale, int kernel)
+{
+  tracking_ = false;
+  const cv::Rect full = cv::boundingRect(mask);
+  const int margin = 3;
+  const cv::Rect box =
+      cv::Rect(static_cast<int>(full.x * scale) - margin, static_cast<int>(full.y * scale) - margin,
+               static_cast<int>(full.width * scale) + 2 * margin, static_cast<int>(full.height * scale) + 2 * margin) &
+      cv::Rect(0, 0, map.cols, map.rows);
+  if (box.width < 8 || box.height < 8)
+  {
+    return false;
+  }
+  template_ = map(box).clone();
+  warp_ = (cv::Mat_<float>(2, 3) << 1, 0, box.x, 0, 1, box.y);
+  information_ = rotationInformation(template_, std::max(1.0, kernel * scale));
+  cv::Scalar mean, dev;
+  cv::meanStdDev(template_, mean, dev);
+  variance_ = dev[0] * dev[0];
+  tracking_ = information_ > 0;
+  return tracking_;
+}
+
+double ImprintRegistration::rotationInformation(const cv::Mat& map, double kernel)
+{
+  // Fisher information of the angle in the registration (rotation and shift), per unit pixel noise variance:
+  // the Schur complement of the shift in J^T J, with J = [grad . (-y, x), grad] about the box centre. A box of
+  // straight edges or texture holds much of it, a round blob little.
+  cv::Mat gx, gy;
+  cv::Sobel(map, gx, CV_32F, 1, 0, 3, 1.0 / 8);
+  cv::Sobel(map, gy, CV_32F, 0, 1, 3, 1.0 / 8);
+  const double cx = 0.5 * (map.cols - 1), cy = 0.5 * (map.rows - 1);
+  cv::Matx33d f = cv::Matx33d::zeros();
+  for (int y = 1; y < map.rows - 1; ++y)
+  {
+    const float* px = gx.ptr<float>(y);
+    const float* py = gy.ptr<float>(y);
+    for (int x = 1; x < map.cols - 1; ++x)
+    {
+      const cv::Vec3d j(-(y - cy) * px[x] + (x - cx) * py[x], px[x], py[x]);
+      f += j * j.t();
+    }
+  }
+  cv::Matx33d inverse;
+  if (cv::invert(f, inverse, cv::DECOMP_SVD) == 0 || !(inverse(0, 0) > 0))
+  {
+    return 0.0;
+  }
+  // The map is smoothed over k x k pixels before it is downsized: neighbouring pixels share their noise.
+  return 1.0 / (inverse(0, 0) * kernel * kernel);
+}
+
+bool ImprintRegistration::track(const cv::Mat& map, double min_quality, double& angle, double& sigma, double& quality)
+{
+  if (!tracking_)
+  {
+    return false;
+  }
+  // Enhanced correlation coefficient (Evangelidis and Psarakis 2008): the rotation and shift that map the stable
+  // imprint onto this frame's, from the last one. Its correlation says whether the imprint is still the same.
+  cv::Mat warp = warp_.clone();
+  double correlation = 0.0;
+  try
+  {
+    correlation = cv::findTransformECC(template_, map, warp, cv::MOTION_EUCLIDEAN,
+                                       cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-4),
+                                       cv::noArray(), 3);
+  }
+  catch (const cv::Exception&)
+  {
+    return false;  // did not converge (a flat or vanished imprint)
+  }
+  if (!(correlation >= min_quality))
+  {
+    return false;
+  }
+  warp_ = warp;
+  quality = correlation;
+  angle = std::atan2(warp.at<float>(1, 0), warp.at<float>(0, 0));
+  // The residual's share of the map's variance is 1 - rho^2 of the correlation.
+  const double noise = std::max(1e-6, (1.0 - correlation * correlation) * variance_);
+  sigma = std::sqrt(noise / information_);
+  return true;
+}
+
+}  // namespace rotation_detector
