@@ -669,14 +669,11 @@ Result ObjectSizeEstimator::measure(const pcl::PointCloud<pcl::PointXYZ>& object
   return r;
 }
 
-Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) const
+namespace
 {
-  const Params& params = params_;
-  Result r;
-  const bool organised = cloud.height > 1 && size_t(cloud.width) * cloud.height == cloud.size();
-
-  // 1. Finite points inside the workspace box.
-  std::vector<int> valid;
+/// Step 1: the finite points inside the workspace box; false with the status when there are none.
+bool cropToWorkspace(const Cloud& cloud, const Params& params, std::vector<int>& valid, Result& r)
+{
   valid.reserve(cloud.size());
   size_t finite = 0;
   for (size_t i = 0; i < cloud.size(); ++i)
@@ -690,52 +687,69 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
       continue;
     valid.push_back(static_cast<int>(i));
   }
-  if (valid.empty())
-  {
-    r.status = Status::kNoValidPoints;
-    r.message = finite == 0
-                    ? format("NO_VALID_POINTS: all %zu points are NaN or infinite", cloud.size())
-                    : format("NO_VALID_POINTS: none of the %zu finite points lies inside the workspace box", finite);
-    return r;
-  }
+  if (!valid.empty())
+    return true;
+  r.status = Status::kNoValidPoints;
+  r.message = finite == 0
+                  ? format("NO_VALID_POINTS: all %zu points are NaN or infinite", cloud.size())
+                  : format("NO_VALID_POINTS: none of the %zu finite points lies inside the workspace box", finite);
+  return false;
+}
 
-  // 2. Voxels for segmentation.
-  Voxels vox;
-  voxelise(cloud, valid, params.voxel_leaf, vox);
-  Cloud::Ptr centroids(new Cloud);
-  centroids->swap(vox.centroids);
+/// Removes @p inliers (indices of a cloud of @p size points) from @p remaining.
+void removeInliers(std::vector<int>& remaining, const std::vector<int>& inliers, size_t size)
+{
+  std::vector<char> is_inlier(size, 0);
+  for (int i : inliers)
+    is_inlier[i] = 1;
+  remaining.erase(std::remove_if(remaining.begin(), remaining.end(), [&](int i) { return is_inlier[i]; }),
+                  remaining.end());
+}
+
+/// One RANSAC plane among @p remaining voxels, refined and normalised; false when there is none.
+bool fitPlane(const Cloud::Ptr& centroids, const std::vector<int>& remaining, const Params& params,
+              Eigen::VectorXf& coeffs, std::vector<int>& inliers)
+{
+  auto model = std::make_shared<pcl::SampleConsensusModelPlane<pcl::PointXYZ>>(centroids, remaining);
+  pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, params.plane_distance);
+  ransac.setMaxIterations(params.plane_max_iterations);
+  if (!ransac.computeModel())
+    return false;
+  Eigen::VectorXf refined;
+  ransac.getInliers(inliers);
+  ransac.getModelCoefficients(coeffs);
+  if (inliers.size() < 3 || coeffs.size() != 4)
+    return false;
+  model->optimizeModelCoefficients(inliers, coeffs, refined);
+  if (refined.size() == 4 && refined.allFinite() && refined.head<3>().norm() > 1e-6f)
+    coeffs = refined;
+  coeffs /= coeffs.head<3>().norm();
+  model->selectWithinDistance(coeffs, params.plane_distance, inliers);
+  return true;
+}
+
+/// Step 3: the table, the largest plane within max_tilt of up. Tilted planes (walls) are removed and RANSAC rerun;
+/// a horizontal plane above it with at least higher_plane_ratio of its inliers is the table instead (the floor).
+/// False with the status when there is no table.
+bool findTable(const Cloud& cloud, const Cloud::Ptr& centroids, const Params& params, Result& r,
+               std::vector<int>& plane_inliers)
+{
   const size_t num_voxels = centroids->size();
-
-  // 3. The table: the largest plane within max_tilt of up; tilted planes (walls) are removed and RANSAC rerun; a
-  //    horizontal plane above it with at least higher_plane_ratio of its inliers is the table instead (the floor).
   std::vector<int> remaining(num_voxels);
   for (size_t i = 0; i < num_voxels; ++i)
     remaining[i] = static_cast<int>(i);
   const size_t min_inliers = std::max<size_t>(size_t(params.min_plane_points),
                                               size_t(std::ceil(params.min_plane_fraction * float(num_voxels))));
   Eigen::Vector4f plane = Eigen::Vector4f::Zero();
-  std::vector<int> plane_inliers;
   int walls = 0;
   float wall_tilt = 0.f;
   size_t best_rejected_size = 0;
   for (int attempt = 0; attempt < params.plane_attempts && remaining.size() >= min_inliers; ++attempt)
   {
-    auto model = std::make_shared<pcl::SampleConsensusModelPlane<pcl::PointXYZ>>(centroids, remaining);
-    pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, params.plane_distance);
-    ransac.setMaxIterations(params.plane_max_iterations);
-    if (!ransac.computeModel())
-      break;
+    Eigen::VectorXf coeffs;
     std::vector<int> inliers;
-    Eigen::VectorXf coeffs, refined;
-    ransac.getInliers(inliers);
-    ransac.getModelCoefficients(coeffs);
-    if (inliers.size() < 3 || coeffs.size() != 4)
+    if (!fitPlane(centroids, remaining, params, coeffs, inliers))
       break;
-    model->optimizeModelCoefficients(inliers, coeffs, refined);
-    if (refined.size() == 4 && refined.allFinite() && refined.head<3>().norm() > 1e-6f)
-      coeffs = refined;
-    coeffs /= coeffs.head<3>().norm();
-    model->selectWithinDistance(coeffs, params.plane_distance, inliers);
     if (inliers.size() < min_inliers)
     {
       if (plane_inliers.empty())
@@ -759,11 +773,7 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
       {
         ++walls;
         wall_tilt = walls == 1 ? tilt : std::min(wall_tilt, tilt);
-        std::vector<char> is_inlier(num_voxels, 0);
-        for (int i : inliers)
-          is_inlier[i] = 1;
-        remaining.erase(std::remove_if(remaining.begin(), remaining.end(), [&](int i) { return is_inlier[i]; }),
-                        remaining.end());
+        removeInliers(remaining, inliers, num_voxels);
         continue;
       }
     }
@@ -787,11 +797,7 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
     if (params.higher_plane_ratio <= 0.f)
       break;
     // The largest horizontal plane may be the floor around the table: remove it and look once more.
-    std::vector<char> is_inlier(num_voxels, 0);
-    for (int i : inliers)
-      is_inlier[i] = 1;
-    remaining.erase(std::remove_if(remaining.begin(), remaining.end(), [&](int i) { return is_inlier[i]; }),
-                    remaining.end());
+    removeInliers(remaining, inliers, num_voxels);
   }
   if (plane_inliers.empty())
   {
@@ -811,44 +817,63 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
           "points); best %zu",
           min_inliers, params.min_plane_points, params.min_plane_fraction, num_voxels, best_rejected_size);
     }
-    return r;
+    return false;
   }
   r.has_plane = true;
   r.plane = plane;
   r.plane_inliers = static_cast<uint32_t>(plane_inliers.size());
-  const Eigen::Vector3f n = plane.head<3>();
-  const float d = plane[3];
+  return true;
+}
 
-  // 4. Table points for the caller, and the table's outline.
-  for (int i : valid)
-    if (std::abs(n.dot(cloud[i].getVector3fMap()) + d) <= params.plane_distance)
-      r.table_indices.push_back(i);
-  Eigen::Vector3f u, v;
-  planeBasis(n, u, v);
-  std::vector<Eigen::Vector2f> table2;
-  if (params.within_table)
+/// Step 4: the table's frame (normal, offset, in-plane basis) and outline: what counts as an object candidate.
+struct TableFrame
+{
+  TableFrame(const Eigen::Vector4f& plane, const Cloud& centroids, const std::vector<int>& plane_inliers,
+             const Params& p)
+    : n(plane.head<3>()), d(plane[3]), params(p), hull(outline(centroids, plane_inliers), p.table_margin)
   {
+  }
+
+  std::vector<Eigen::Vector2f> outline(const Cloud& centroids, const std::vector<int>& plane_inliers)
+  {
+    planeBasis(n, u, v);
+    std::vector<Eigen::Vector2f> table2;
+    if (!params.within_table)
+      return table2;
     table2.reserve(plane_inliers.size());
     for (int i : plane_inliers)
     {
-      const Eigen::Vector3f p = (*centroids)[i].getVector3fMap();
+      const Eigen::Vector3f p = centroids[i].getVector3fMap();
       table2.emplace_back(p.dot(u), p.dot(v));
     }
+    return convexHull(table2);
   }
-  const HullTest hull(params.within_table ? convexHull(table2) : std::vector<Eigen::Vector2f>(), params.table_margin);
-  auto candidate = [&](const Eigen::Vector3f& p)
-  {
-    const float h = n.dot(p) + d;
-    return h > params.min_height && h <= params.max_height && hull.inside(Eigen::Vector2f(p.dot(u), p.dot(v)));
-  };
 
-  // 5. Object candidates and their clusters, on the voxels.
-  Cloud::Ptr cand(new Cloud);
-  std::vector<int> cand_voxel;
-  for (size_t i = 0; i < num_voxels; ++i)
-    if (candidate((*centroids)[i].getVector3fMap()))
+  float height(const Eigen::Vector3f& p) const { return n.dot(p) + d; }
+
+  /// In the height band above the table and over it (within_table).
+  bool candidate(const Eigen::Vector3f& p) const
+  {
+    const float h = height(p);
+    return h > params.min_height && h <= params.max_height && hull.inside(Eigen::Vector2f(p.dot(u), p.dot(v)));
+  }
+
+  Eigen::Vector3f n;
+  float d;
+  Eigen::Vector3f u, v;
+  const Params& params;
+  HullTest hull;
+};
+
+/// Step 5: the candidate voxels and their clusters, those reaching the top of the band dropped (a wall, a person,
+/// the arm: they go on above it). False with the status when no cluster is left.
+bool objectClusters(const Cloud& centroids, const TableFrame& table, const Params& params, Result& r, Cloud::Ptr& cand,
+                    std::vector<int>& cand_voxel, std::vector<std::vector<int>>& clusters)
+{
+  for (size_t i = 0; i < centroids.size(); ++i)
+    if (table.candidate(centroids[i].getVector3fMap()))
     {
-      cand->push_back((*centroids)[i]);
+      cand->push_back(centroids[i]);
       cand_voxel.push_back(static_cast<int>(i));
     }
   if (cand->empty())
@@ -856,45 +881,41 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
     r.status = Status::kNoObject;
     r.message = format("NO_OBJECT: table found (%u points), nothing %.3f to %.3f m above it%s", r.plane_inliers,
                        params.min_height, params.max_height, params.within_table ? " over it" : "");
-    return r;
+    return false;
   }
   int small = 0, large = 0, largest_rejected = 0;
   auto all_clusters = euclideanClusters(cand, params.cluster_tolerance, params.min_cluster_size,
                                         params.max_cluster_size, small, large, largest_rejected);
-  // A cluster that reaches the top of the height band goes on above it: a wall, a person, the arm; not an object.
   int tall = 0;
-  std::vector<std::vector<int>> clusters;
   for (auto& c : all_clusters)
   {
     float top = -std::numeric_limits<float>::infinity();
     for (int i : c)
-      top = std::max(top, n.dot((*cand)[i].getVector3fMap()) + d);
+      top = std::max(top, table.height((*cand)[i].getVector3fMap()));
     if (top > params.max_height - params.plane_distance)
       ++tall;
     else
       clusters.push_back(std::move(c));
   }
   r.num_clusters = static_cast<uint32_t>(clusters.size());
-  if (clusters.empty() && tall > 0)
-  {
-    r.status = Status::kNoObject;
-    r.message = format(
-        "NO_OBJECT: the %d cluster(s) above the table reach max_height %.3f m (background, not an "
-        "object on the table)",
-        tall, params.max_height);
-    return r;
-  }
-  if (clusters.empty())
-  {
-    r.status = Status::kNoObject;
-    r.message = format(
-        "NO_OBJECT: %zu points above the table form %d cluster(s) smaller than min_cluster_size %d "
-        "and %d larger than max_cluster_size %d (largest rejected %d)",
-        cand->size(), small, params.min_cluster_size, large, params.max_cluster_size, largest_rejected);
-    return r;
-  }
+  if (!clusters.empty())
+    return true;
+  r.status = Status::kNoObject;
+  r.message = tall > 0
+                  ? format(
+                        "NO_OBJECT: the %d cluster(s) above the table reach max_height %.3f m (background, not "
+                        "an object on the table)",
+                        tall, params.max_height)
+                  : format(
+                        "NO_OBJECT: %zu points above the table form %d cluster(s) smaller than "
+                        "min_cluster_size %d and %d larger than max_cluster_size %d (largest rejected %d)",
+                        cand->size(), small, params.min_cluster_size, large, params.max_cluster_size, largest_rejected);
+  return false;
+}
 
-  // 6. The target cluster.
+/// Step 6: the target cluster: the one nearest target_point, or the largest.
+size_t pickCluster(const std::vector<std::vector<int>>& clusters, const Cloud& cand, const Params& params)
+{
   size_t best = 0;
   if (params.use_target_point)
   {
@@ -902,71 +923,62 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
     for (size_t c = 0; c < clusters.size(); ++c)
       for (int i : clusters[c])
       {
-        const float d2 = ((*cand)[i].getVector3fMap() - params.target_point).squaredNorm();
+        const float d2 = (cand[i].getVector3fMap() - params.target_point).squaredNorm();
         if (d2 < best_d2)
         {
           best_d2 = d2;
           best = c;
         }
       }
+    return best;
   }
-  else
+  for (size_t c = 1; c < clusters.size(); ++c)
+    if (clusters[c].size() > clusters[best].size())
+      best = c;
+  return best;
+}
+
+/// Step 7b: depth cameras invalidate the pixels on both sides of a depth jump: the object comes out edge_pixels
+/// short at each end of its length and width (the extent's extrapolated ends already make up for pixel-centre
+/// sampling). The pixel's footprint is the median distance between adjacent object pixels on faces facing up.
+void correctOutline(const Cloud& cloud, const Eigen::Vector4f& plane, const Params& params, Result& r)
+{
+  std::vector<char> mine(cloud.size(), 0);
+  for (int i : r.object_indices)
+    mine[i] = 1;
+  // Only steps along surfaces facing up (top faces): a side face seen obliquely has longer steps.
+  std::vector<float> steps;
+  const int w = int(cloud.width);
+  const Eigen::Vector3f up_n = plane.head<3>();
+  const auto add = [&](const Eigen::Vector3f& a, const Eigen::Vector3f& b)
   {
-    for (size_t c = 1; c < clusters.size(); ++c)
-      if (clusters[c].size() > clusters[best].size())
-        best = c;
-  }
-
-  // 7. Raw points of the cluster's voxels that are themselves in the band (voxels straddle the min_height line).
-  std::vector<char> in_cluster(num_voxels, 0);
-  for (int i : clusters[best])
-    in_cluster[cand_voxel[i]] = 1;
-  std::vector<int> object;
-  for (size_t k = 0; k < valid.size(); ++k)
-    if (in_cluster[vox.voxel_of[k]] && candidate(cloud[valid[k]].getVector3fMap()))
-      object.push_back(valid[k]);
-
-  if (!measurePoints(cloud, object, plane, params, r, r.object_indices))
-    return r;
-
-  // 7b. Depth cameras invalidate the pixels on both sides of a depth jump: the object comes out edge_pixels short
-  //     at each end of its length and width (the extent's extrapolated ends already make up for pixel-centre
-  //     sampling). The pixel's footprint is the median distance between adjacent object pixels.
-  if (organised && params.edge_pixels > 0.f && !r.object_indices.empty())
+    const Eigen::Vector3f step = b - a;
+    const float len = step.norm();
+    if (len > 0.f && std::abs(step.dot(up_n)) < 0.3f * len)
+      steps.push_back(len);
+  };
+  for (int i : r.object_indices)
   {
-    std::vector<char> mine(cloud.size(), 0);
-    for (int i : r.object_indices)
-      mine[i] = 1;
-    // Only steps along surfaces facing up (top faces): a side face seen obliquely has longer steps.
-    std::vector<float> steps;
-    const int w = int(cloud.width);
-    const Eigen::Vector3f up_n = plane.head<3>();
-    const auto add = [&](const Eigen::Vector3f& a, const Eigen::Vector3f& b)
-    {
-      const Eigen::Vector3f step = b - a;
-      const float len = step.norm();
-      if (len > 0.f && std::abs(step.dot(up_n)) < 0.3f * len)
-        steps.push_back(len);
-    };
-    for (int i : r.object_indices)
-    {
-      const Eigen::Vector3f p = cloud[i].getVector3fMap();
-      if ((i % w) + 1 < w && mine[i + 1])
-        add(p, cloud[i + 1].getVector3fMap());
-      if (i + w < int(cloud.size()) && mine[i + w])
-        add(p, cloud[i + w].getVector3fMap());
-    }
-    if (steps.size() >= 10)
-    {
-      std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
-      r.pixel_footprint = steps[steps.size() / 2];
-      r.edge_correction = 2.f * params.edge_pixels * r.pixel_footprint;
-      r.length += r.edge_correction;
-      r.width += r.edge_correction;
-    }
+    const Eigen::Vector3f p = cloud[i].getVector3fMap();
+    if ((i % w) + 1 < w && mine[i + 1])
+      add(p, cloud[i + 1].getVector3fMap());
+    if (i + w < int(cloud.size()) && mine[i + w])
+      add(p, cloud[i + w].getVector3fMap());
   }
+  if (steps.size() >= 10)
+  {
+    std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+    r.pixel_footprint = steps[steps.size() / 2];
+    r.edge_correction = 2.f * params.edge_pixels * r.pixel_footprint;
+    r.length += r.edge_correction;
+    r.width += r.edge_correction;
+  }
+}
 
-  // 8. Cut-off objects: near a finite face of the workspace box, or the image border.
+/// Step 8: a cut-off object lies near a finite face of the workspace box, or the image border; the status and the
+/// summary message.
+void flagCutOff(const Cloud& cloud, bool organised, const Params& params, Result& r)
+{
   for (int i : r.object_indices)
   {
     const Eigen::Vector3f p = cloud[i].getVector3fMap();
@@ -996,6 +1008,49 @@ Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) con
     r.status = Status::kOk;
     r.message = "OK: " + summary;
   }
+}
+}  // namespace
+
+Result ObjectSizeEstimator::run(const pcl::PointCloud<pcl::PointXYZ>& cloud) const
+{
+  const Params& params = params_;
+  Result r;
+  const bool organised = cloud.height > 1 && size_t(cloud.width) * cloud.height == cloud.size();
+  std::vector<int> valid;
+  if (!cropToWorkspace(cloud, params, valid, r))
+    return r;
+  // 2. Voxels for segmentation.
+  Voxels vox;
+  voxelise(cloud, valid, params.voxel_leaf, vox);
+  Cloud::Ptr centroids(new Cloud);
+  centroids->swap(vox.centroids);
+  std::vector<int> plane_inliers;
+  if (!findTable(cloud, centroids, params, r, plane_inliers))
+    return r;
+  const TableFrame table(r.plane, *centroids, plane_inliers, params);
+  for (int i : valid)
+    if (std::abs(table.height(cloud[i].getVector3fMap())) <= params.plane_distance)
+      r.table_indices.push_back(i);
+  Cloud::Ptr cand(new Cloud);
+  std::vector<int> cand_voxel;
+  std::vector<std::vector<int>> clusters;
+  if (!objectClusters(*centroids, table, params, r, cand, cand_voxel, clusters))
+    return r;
+  const size_t best = pickCluster(clusters, *cand, params);
+  // 7. Raw points of the cluster's voxels that are themselves in the band (voxels straddle the min_height line).
+  std::vector<char> in_cluster(centroids->size(), 0);
+  for (int i : clusters[best])
+    in_cluster[cand_voxel[i]] = 1;
+  std::vector<int> object;
+  for (size_t k = 0; k < valid.size(); ++k)
+    if (in_cluster[vox.voxel_of[k]] && table.candidate(cloud[valid[k]].getVector3fMap()))
+      object.push_back(valid[k]);
+  const Eigen::Vector4f plane = r.plane;
+  if (!measurePoints(cloud, object, plane, params, r, r.object_indices))
+    return r;
+  if (organised && params.edge_pixels > 0.f && !r.object_indices.empty())
+    correctOutline(cloud, plane, params, r);
+  flagCutOff(cloud, organised, params, r);
   return r;
 }
 }  // namespace object_size

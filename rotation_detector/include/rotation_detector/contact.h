@@ -28,7 +28,7 @@ public:
   void update(const cv::Mat& bgr, const cv::Mat& reference, const cv::Mat& dots, const cv::Mat& reference_dots,
               int kernel, double threshold, double min_area, bool learn_noise);
 
-  const cv::Mat& mask() const { return mask_; }  ///< CV_8U, 255 in contact
+  const cv::Mat& mask() const { return mask_; }    ///< CV_8U, 255 in contact
   const cv::Mat& small() const { return small_; }  ///< CV_32F, the map at ~160 px wide
   double scale() const { return scale_; }          ///< small() / full size
   double noise() const { return noise_; }
