@@ -328,10 +328,11 @@ std::vector<std::vector<int>> euclideanClusters(const Cloud::ConstPtr& cloud, fl
   return clusters;
 }
 
-/// The measuring steps shared by estimate() and measure(): height band, outlier filter, projection, axes, extents,
-/// pose. kept returns which entries of indices were measured.
-bool measurePoints(const Cloud& cloud, const std::vector<int>& indices, const Eigen::Vector4f& plane,
-                   const Params& params, Result& r, std::vector<int>& kept)
+/// The points of @p indices in the height band above the table, the outliers among them dropped (judged on voxel
+/// centroids: a regular density, and cheap): the points to measure (raw, or the centroids) and in @p kept which
+/// entries of @p indices they come from.
+std::vector<Eigen::Vector3f> bandPoints(const Cloud& cloud, const std::vector<int>& indices,
+                                        const Eigen::Vector4f& plane, const Params& params, std::vector<int>& kept)
 {
   const Eigen::Vector3f n = plane.head<3>();
   const float d = plane[3];
@@ -339,12 +340,10 @@ bool measurePoints(const Cloud& cloud, const std::vector<int>& indices, const Ei
   band.reserve(indices.size());
   for (int i : indices)
   {
-    const auto& p = cloud[i];
-    const float h = n.dot(p.getVector3fMap()) + d;
+    const float h = n.dot(cloud[i].getVector3fMap()) + d;
     if (h > params.min_height && h <= params.max_height)
       band.push_back(i);
   }
-  // Outliers are judged on voxel centroids (a regular density, and cheap), then their raw points are dropped.
   Voxels vox;
   voxelise(cloud, band, params.voxel_leaf, vox);
   std::vector<char> keep_voxel(vox.centroids.size(), 1);
@@ -355,69 +354,51 @@ bool measurePoints(const Cloud& cloud, const std::vector<int>& indices, const Ei
   }
   std::vector<Eigen::Vector3f> pts;
   kept.clear();
-  if (params.full_resolution)
-  {
-    for (size_t i = 0; i < band.size(); ++i)
-      if (keep_voxel[vox.voxel_of[i]])
-      {
+  for (size_t i = 0; i < band.size(); ++i)
+    if (keep_voxel[vox.voxel_of[i]])
+    {
+      if (params.full_resolution)
         pts.push_back(cloud[band[i]].getVector3fMap());
-        kept.push_back(band[i]);
-      }
-  }
-  else
-  {
+      kept.push_back(band[i]);
+    }
+  if (!params.full_resolution)
     for (size_t v = 0; v < vox.centroids.size(); ++v)
       if (keep_voxel[v])
         pts.push_back(vox.centroids[v].getVector3fMap());
-    for (size_t i = 0; i < band.size(); ++i)
-      if (keep_voxel[vox.voxel_of[i]])
-        kept.push_back(band[i]);
-  }
-  if (pts.size() < 3)
-  {
-    r.status = Status::kNoObject;
-    r.message = format("NO_OBJECT: %zu points between %.3f and %.3f m above the table after the outlier filter",
-                       pts.size(), params.min_height, params.max_height);
-    return false;
-  }
+  return pts;
+}
 
-  if (params.smooth_neighbours > 0)
-    smoothOntoLocalPlanes(pts, params.smooth_neighbours);
-  Eigen::Vector3f u, v;
-  planeBasis(n, u, v);
-  const size_t m = pts.size();
-  std::vector<Eigen::Vector2f> q(m);
-  std::vector<float> heights(m);
-  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  for (size_t i = 0; i < m; ++i)
-  {
-    // Projecting on the plane only removes the normal component, so these are the projection's coordinates.
-    q[i] = Eigen::Vector2f(pts[i].dot(u), pts[i].dot(v));
-    heights[i] = n.dot(pts[i]) + d;
-    mean += q[i].cast<double>();
-  }
-  mean /= double(m);
+/// The footprint in the plane: the principal axis @p e1 (unit, in-plane coordinates) of the points @p q, their mean.
+void principalAxis(const std::vector<Eigen::Vector2f>& q, Eigen::Vector2f& mean, Eigen::Vector2f& e1)
+{
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  for (const auto& p : q)
+    sum += p.cast<double>();
+  const Eigen::Vector2d centre = sum / double(q.size());
   Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-  for (size_t i = 0; i < m; ++i)
+  for (const auto& p : q)
   {
-    const Eigen::Vector2d e = q[i].cast<double>() - mean;
+    const Eigen::Vector2d e = p.cast<double>() - centre;
     cov += e * e.transpose();
   }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov / double(m));
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov / double(q.size()));
   // Eigenvalues ascend: the last vector is the principal axis (largest singular value of the centred points).
-  Eigen::Vector2f e1 = eig.eigenvectors().col(1).cast<float>().normalized();
+  e1 = eig.eigenvectors().col(1).cast<float>().normalized();
   if (!e1.allFinite())
     e1 = Eigen::Vector2f::UnitX();
-  Eigen::Vector2f e2(-e1.y(), e1.x());
+  mean = centre.cast<float>();
+}
 
-  std::vector<float> s(m), t(m);
-  const Eigen::Vector2f c = mean.cast<float>();
-  for (size_t i = 0; i < m; ++i)
+/// Length and width along and across @p e1 from @p c, and the footprint's centre offsets (cs, ct) along them.
+void footprint(const std::vector<Eigen::Vector2f>& q, const Eigen::Vector2f& c, const Eigen::Vector2f& e1,
+               const Eigen::Vector2f& e2, const Params& params, float& length, float& width, float& cs, float& ct)
+{
+  std::vector<float> s(q.size()), t(q.size());
+  for (size_t i = 0; i < q.size(); ++i)
   {
     s[i] = (q[i] - c).dot(e1);
     t[i] = (q[i] - c).dot(e2);
   }
-  float length, width, cs, ct;
   if (params.method == Method::kExtent)
   {
     float s_lo, s_hi, t_lo, t_hi;
@@ -427,17 +408,50 @@ bool measurePoints(const Cloud& cloud, const std::vector<int>& indices, const Ei
     width = t_hi - t_lo;
     cs = 0.5f * (s_lo + s_hi);
     ct = 0.5f * (t_lo + t_hi);
+    return;
   }
-  else
+  for (auto& x : s)
+    x = std::abs(x);
+  for (auto& x : t)
+    x = std::abs(x);
+  length = 2.f * percentile(s, params.paper_percentile);
+  width = 2.f * percentile(t, params.paper_percentile);
+  cs = ct = 0.f;
+}
+
+/// The measuring steps shared by estimate() and measure(): height band, outlier filter, projection, axes, extents,
+/// pose. kept returns which entries of indices were measured.
+bool measurePoints(const Cloud& cloud, const std::vector<int>& indices, const Eigen::Vector4f& plane,
+                   const Params& params, Result& r, std::vector<int>& kept)
+{
+  std::vector<Eigen::Vector3f> pts = bandPoints(cloud, indices, plane, params, kept);
+  if (pts.size() < 3)
   {
-    for (auto& x : s)
-      x = std::abs(x);
-    for (auto& x : t)
-      x = std::abs(x);
-    length = 2.f * percentile(s, params.paper_percentile);
-    width = 2.f * percentile(t, params.paper_percentile);
-    cs = ct = 0.f;
+    r.status = Status::kNoObject;
+    r.message = format("NO_OBJECT: %zu points between %.3f and %.3f m above the table after the outlier filter",
+                       pts.size(), params.min_height, params.max_height);
+    return false;
   }
+  if (params.smooth_neighbours > 0)
+    smoothOntoLocalPlanes(pts, params.smooth_neighbours);
+  const Eigen::Vector3f n = plane.head<3>();
+  const float d = plane[3];
+  Eigen::Vector3f u, v;
+  planeBasis(n, u, v);
+  const size_t m = pts.size();
+  std::vector<Eigen::Vector2f> q(m);
+  std::vector<float> heights(m);
+  for (size_t i = 0; i < m; ++i)
+  {
+    // Projecting on the plane only removes the normal component, so these are the projection's coordinates.
+    q[i] = Eigen::Vector2f(pts[i].dot(u), pts[i].dot(v));
+    heights[i] = n.dot(pts[i]) + d;
+  }
+  Eigen::Vector2f c, e1;
+  principalAxis(q, c, e1);
+  Eigen::Vector2f e2(-e1.y(), e1.x());
+  float length, width, cs, ct;
+  footprint(q, c, e1, e2, params, length, width, cs, ct);
   // Length is the longer side: with a near-square footprint the variance can favour the other axis.
   if (width > length)
   {
@@ -450,7 +464,6 @@ bool measurePoints(const Cloud& cloud, const std::vector<int>& indices, const Ei
   const Eigen::Vector2f centre2 = c + cs * e1 + ct * e2;
   const float height = params.height_percentile >= 1.f ? *std::max_element(heights.begin(), heights.end())
                                                        : percentile(heights, params.height_percentile);
-
   Eigen::Vector3f x_axis = (e1.x() * u + e1.y() * v).normalized();
   // Deterministic sign: x points along +x of the cloud frame (else +y) so repeated estimates agree.
   if (x_axis.x() < -1e-3f || (std::abs(x_axis.x()) <= 1e-3f && x_axis.y() < 0.f))
@@ -728,6 +741,22 @@ bool fitPlane(const Cloud::Ptr& centroids, const std::vector<int>& remaining, co
   return true;
 }
 
+/// Turns the plane @p c to face up (towards the sensor with auto_up, else along Params::up); its tilt from up
+/// (0 with auto_up).
+float orientUp(Eigen::Vector4f& c, const Cloud& cloud, const Params& params)
+{
+  if (params.auto_up)
+  {
+    const Eigen::Vector3f origin = cloud.sensor_origin_.head<3>();
+    if (c.head<3>().dot(origin) + c[3] < 0.f)
+      c = -c;
+    return 0.f;
+  }
+  if (c.head<3>().dot(params.up) < 0.f)
+    c = -c;
+  return std::acos(std::clamp(c.head<3>().dot(params.up), -1.f, 1.f));
+}
+
 /// Step 3: the table, the largest plane within max_tilt of up. Tilted planes (walls) are removed and RANSAC rerun;
 /// a horizontal plane above it with at least higher_plane_ratio of its inliers is the table instead (the floor).
 /// False with the status when there is no table.
@@ -757,25 +786,13 @@ bool findTable(const Cloud& cloud, const Cloud::Ptr& centroids, const Params& pa
       break;
     }
     Eigen::Vector4f c = coeffs.head<4>();
-    float tilt = 0.f;
-    if (params.auto_up)
+    const float tilt = orientUp(c, cloud, params);
+    if (tilt > params.max_tilt)
     {
-      const Eigen::Vector3f origin = cloud.sensor_origin_.head<3>();
-      if (c.head<3>().dot(origin) + c[3] < 0.f)
-        c = -c;
-    }
-    else
-    {
-      if (c.head<3>().dot(params.up) < 0.f)
-        c = -c;
-      tilt = std::acos(std::clamp(c.head<3>().dot(params.up), -1.f, 1.f));
-      if (tilt > params.max_tilt)
-      {
-        ++walls;
-        wall_tilt = walls == 1 ? tilt : std::min(wall_tilt, tilt);
-        removeInliers(remaining, inliers, num_voxels);
-        continue;
-      }
+      ++walls;
+      wall_tilt = walls == 1 ? tilt : std::min(wall_tilt, tilt);
+      removeInliers(remaining, inliers, num_voxels);
+      continue;
     }
     if (!plane_inliers.empty())
     {
@@ -808,15 +825,13 @@ bool findTable(const Cloud& cloud, const Cloud::Ptr& centroids, const Params& pa
           "PLANE_NOT_HORIZONTAL: %d plane(s) found, the least tilted %.1f deg from up (max_tilt %.1f "
           "deg); a wall? check up/max_tilt",
           walls, wall_tilt * 180.0 / M_PI, params.max_tilt * 180.0 / M_PI);
+      return false;
     }
-    else
-    {
-      r.status = Status::kNoPlane;
-      r.message = format(
-          "NO_PLANE: no plane with %zu inliers (min_plane_points %d, min_plane_fraction %.2f of %zu "
-          "points); best %zu",
-          min_inliers, params.min_plane_points, params.min_plane_fraction, num_voxels, best_rejected_size);
-    }
+    r.status = Status::kNoPlane;
+    r.message = format(
+        "NO_PLANE: no plane with %zu inliers (min_plane_points %d, min_plane_fraction %.2f of %zu "
+        "points); best %zu",
+        min_inliers, params.min_plane_points, params.min_plane_fraction, num_voxels, best_rejected_size);
     return false;
   }
   r.has_plane = true;
