@@ -20,6 +20,60 @@ double median(std::vector<double> v)
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
   return v[v.size() / 2];
 }
+
+/// The grey level of the darkest response's robust 99.5th percentile (0 to 255).
+int darkestLevel(const cv::Mat& dark)
+{
+  int hist[256] = { 0 };
+  for (int y = 0; y < dark.rows; ++y)
+  {
+    const uint8_t* row = dark.ptr<uint8_t>(y);
+    for (int x = 0; x < dark.cols; ++x)
+    {
+      ++hist[row[x]];
+    }
+  }
+  const int target = static_cast<int>(0.005 * dark.cols * dark.rows);
+  int count = 0, level = 255;
+  for (; level > 0; --level)
+  {
+    count += hist[level];
+    if (count >= target)
+    {
+      break;
+    }
+  }
+  return level;
+}
+
+/// The centre of component @p label inside @p box, weighted by its darkness, and its peak; false when it has none.
+bool weightedCentre(const cv::Mat& labels, const cv::Mat& dark, int label, const cv::Rect& box, Blob& blob)
+{
+  double sw = 0, sx = 0, sy = 0, peak = 0;
+  for (int y = box.y; y < box.y + box.height; ++y)
+  {
+    const int* lab = labels.ptr<int>(y);
+    const uint8_t* d = dark.ptr<uint8_t>(y);
+    for (int x = box.x; x < box.x + box.width; ++x)
+    {
+      if (lab[x] == label)
+      {
+        const double v = d[x];
+        sw += v;
+        sx += v * x;
+        sy += v * y;
+        peak = std::max(peak, v);
+      }
+    }
+  }
+  if (sw <= 0)
+  {
+    return false;
+  }
+  blob.center = cv::Point2d(sx / sw, sy / sw);
+  blob.peak = peak;
+  return true;
+}
 }  // namespace
 
 double medianNearestDistance(const std::vector<cv::Point2d>& points)
@@ -89,31 +143,9 @@ std::vector<Blob> MarkerDetector::detect(const cv::Mat& gray, cv::Mat* dot_mask)
   cv::blur(gray, background_, cv::Size(k, k), cv::Point(-1, -1), cv::BORDER_REPLICATE);
   cv::subtract(background_, gray, dark_);  // saturates at 0: only darker than the background
 
-  double threshold = config_.threshold > 0 ? config_.threshold : threshold_;
-  if (!learnt_ && config_.threshold <= 0)
-  {
-    // Before learning: a share of the darkest response (robust 99.5th percentile).
-    int hist[256] = { 0 };
-    for (int y = 0; y < h; ++y)
-    {
-      const uint8_t* row = dark_.ptr<uint8_t>(y);
-      for (int x = 0; x < w; ++x)
-      {
-        ++hist[row[x]];
-      }
-    }
-    const int target = static_cast<int>(0.005 * w * h);
-    int count = 0, level = 255;
-    for (; level > 0; --level)
-    {
-      count += hist[level];
-      if (count >= target)
-      {
-        break;
-      }
-    }
-    threshold = std::max(8.0, 0.4 * level);
-  }
+  // Before learning: a share of the darkest response.
+  const double threshold =
+      config_.threshold > 0 ? config_.threshold : (learnt_ ? threshold_ : std::max(8.0, 0.4 * darkestLevel(dark_)));
   cv::threshold(dark_, mask_, threshold, 255, cv::THRESH_BINARY);
   if (dot_mask)
   {
@@ -145,28 +177,13 @@ std::vector<Blob> MarkerDetector::detect(const cv::Mat& gray, cv::Mat* dot_mask)
     {
       continue;
     }
-    double sw = 0, sx = 0, sy = 0, peak = 0;
-    for (int y = by; y < by + bh; ++y)
-    {
-      const int* lab = labels_.ptr<int>(y);
-      const uint8_t* d = dark_.ptr<uint8_t>(y);
-      for (int x = bx; x < bx + bw; ++x)
-      {
-        if (lab[x] == i)
-        {
-          const double v = d[x];
-          sw += v;
-          sx += v * x;
-          sy += v * y;
-          peak = std::max(peak, v);
-        }
-      }
-    }
-    if (sw <= 0)
+    Blob blob;
+    if (!weightedCentre(labels_, dark_, i, cv::Rect(bx, by, bw, bh), blob))
     {
       continue;
     }
-    blobs.push_back({ cv::Point2d(sx / sw, sy / sw), static_cast<double>(area), peak });
+    blob.area = static_cast<double>(area);
+    blobs.push_back(blob);
   }
   return blobs;
 }
@@ -212,59 +229,48 @@ int MarkerTracker::found() const
   return static_cast<int>(std::count_if(tracks_.begin(), tracks_.end(), [](const Track& t) { return t.found; }));
 }
 
-void MarkerTracker::update(const std::vector<Blob>& blobs, double gate)
+namespace
 {
-  const size_t nt = tracks_.size(), nb = blobs.size();
-  std::vector<cv::Point2d> predicted(nt);
-  for (size_t i = 0; i < nt; ++i)
+/// Greedy nearest-first assignment of the tracks @p which (predicted at @p pred) to the free blobs within @p gate px.
+void assignNearest(const std::vector<Blob>& blobs, const std::vector<size_t>& which,
+                   const std::vector<cv::Point2d>& pred, double gate, std::vector<int>& match, std::vector<char>& taken)
+{
+  std::vector<std::tuple<double, size_t, size_t>> pairs;
+  const double gate2 = gate * gate;
+  for (size_t i : which)
   {
-    predicted[i] = tracks_[i].position + tracks_[i].velocity;
-  }
-  std::vector<int> match(nt, -1);
-  std::vector<char> taken(nb, 0);
-
-  auto assign = [&](const std::vector<size_t>& which, const std::vector<cv::Point2d>& pred)
-  {
-    std::vector<std::tuple<double, size_t, size_t>> pairs;
-    const double gate2 = gate * gate;
-    for (size_t i : which)
+    for (size_t j = 0; j < blobs.size(); ++j)
     {
-      for (size_t j = 0; j < nb; ++j)
+      if (taken[j])
       {
-        if (taken[j])
-        {
-          continue;
-        }
-        const cv::Point2d d = blobs[j].center - pred[i];
-        const double d2 = d.dot(d);
-        if (d2 <= gate2)
-        {
-          pairs.emplace_back(d2, i, j);
-        }
+        continue;
+      }
+      const cv::Point2d d = blobs[j].center - pred[i];
+      const double d2 = d.dot(d);
+      if (d2 <= gate2)
+      {
+        pairs.emplace_back(d2, i, j);
       }
     }
-    std::sort(pairs.begin(), pairs.end());
-    for (const auto& p : pairs)
-    {
-      const size_t i = std::get<1>(p), j = std::get<2>(p);
-      if (match[i] < 0 && !taken[j])
-      {
-        match[i] = static_cast<int>(j);
-        taken[j] = 1;
-      }
-    }
-  };
-
-  std::vector<size_t> all(nt);
-  for (size_t i = 0; i < nt; ++i)
-  {
-    all[i] = i;
   }
-  assign(all, predicted);
+  std::sort(pairs.begin(), pairs.end());
+  for (const auto& p : pairs)
+  {
+    const size_t i = std::get<1>(p), j = std::get<2>(p);
+    if (match[i] < 0 && !taken[j])
+    {
+      match[i] = static_cast<int>(j);
+      taken[j] = 1;
+    }
+  }
+}
 
-  // Second pass: correct the unmatched predictions by the flow residual of the nearest matched markers
-  // (a sudden shift that the velocity prior did not foresee).
-  std::vector<size_t> unmatched;
+/// The predictions of the @p unmatched tracks corrected by the median flow residual of their (up to) four nearest
+/// matched tracks: a sudden shift that the velocity prior did not foresee.
+std::vector<cv::Point2d> correctedPredictions(const std::vector<Blob>& blobs, const std::vector<cv::Point2d>& predicted,
+                                              const std::vector<int>& match, const std::vector<size_t>& unmatched)
+{
+  const size_t nt = predicted.size();
   std::vector<cv::Point2d> residual(nt);
   for (size_t i = 0; i < nt; ++i)
   {
@@ -272,64 +278,88 @@ void MarkerTracker::update(const std::vector<Blob>& blobs, double gate)
     {
       residual[i] = blobs[match[i]].center - predicted[i];
     }
-    else
+  }
+  std::vector<cv::Point2d> corrected = predicted;
+  for (size_t i : unmatched)
+  {
+    std::vector<std::pair<double, size_t>> near;
+    for (size_t j = 0; j < nt; ++j)
+    {
+      if (match[j] >= 0)
+      {
+        near.emplace_back(cv::norm(predicted[j] - predicted[i]), j);
+      }
+    }
+    const size_t k = std::min<size_t>(4, near.size());
+    std::partial_sort(near.begin(), near.begin() + k, near.end());
+    std::vector<double> rx, ry;
+    for (size_t q = 0; q < k; ++q)
+    {
+      rx.push_back(residual[near[q].second].x);
+      ry.push_back(residual[near[q].second].y);
+    }
+    corrected[i] = predicted[i] + cv::Point2d(median(rx), median(ry));
+  }
+  return corrected;
+}
+
+/// A track after this frame: at its blob @p p (@p matched), else at its prediction, its velocity fading once lost.
+void advance(Track& t, bool matched, const cv::Point2d& p)
+{
+  if (matched)
+  {
+    // Found in the last frame: the displacement is the velocity. Found again after lost_frames frames of prediction
+    // (position is then the predicted one): the prediction's miss is spread over the frames it was away.
+    t.velocity = t.found ? p - t.position : t.velocity + (p - t.position) / static_cast<double>(t.lost_frames + 1);
+    t.position = p;
+    t.found = true;
+    t.lost_frames = 0;
+    return;
+  }
+  t.position = p;
+  t.found = false;
+  ++t.lost_frames;
+  if (t.lost_frames > 3)
+  {
+    t.velocity *= 0.5;
+  }
+}
+}  // namespace
+
+void MarkerTracker::update(const std::vector<Blob>& blobs, double gate)
+{
+  const size_t nt = tracks_.size();
+  std::vector<cv::Point2d> predicted(nt);
+  std::vector<size_t> all(nt);
+  for (size_t i = 0; i < nt; ++i)
+  {
+    predicted[i] = tracks_[i].position + tracks_[i].velocity;
+    all[i] = i;
+  }
+  std::vector<int> match(nt, -1);
+  std::vector<char> taken(blobs.size(), 0);
+  assignNearest(blobs, all, predicted, gate, match, taken);
+  // Second pass: the unmatched ones, their predictions corrected by the flow of their matched neighbours.
+  std::vector<size_t> unmatched;
+  for (size_t i = 0; i < nt; ++i)
+  {
+    if (match[i] < 0)
     {
       unmatched.push_back(i);
     }
   }
   if (!unmatched.empty() && unmatched.size() < nt)
   {
-    std::vector<cv::Point2d> corrected = predicted;
-    for (size_t i : unmatched)
-    {
-      std::vector<std::pair<double, size_t>> near;
-      for (size_t j = 0; j < nt; ++j)
-      {
-        if (match[j] >= 0)
-        {
-          near.emplace_back(cv::norm(predicted[j] - predicted[i]), j);
-        }
-      }
-      const size_t k = std::min<size_t>(4, near.size());
-      std::partial_sort(near.begin(), near.begin() + k, near.end());
-      std::vector<double> rx, ry;
-      for (size_t q = 0; q < k; ++q)
-      {
-        rx.push_back(residual[near[q].second].x);
-        ry.push_back(residual[near[q].second].y);
-      }
-      corrected[i] = predicted[i] + cv::Point2d(median(rx), median(ry));
-    }
-    assign(unmatched, corrected);
+    const std::vector<cv::Point2d> corrected = correctedPredictions(blobs, predicted, match, unmatched);
+    assignNearest(blobs, unmatched, corrected, gate, match, taken);
     for (size_t i : unmatched)
     {
       predicted[i] = corrected[i];
     }
   }
-
   for (size_t i = 0; i < nt; ++i)
   {
-    Track& t = tracks_[i];
-    if (match[i] >= 0)
-    {
-      const cv::Point2d p = blobs[match[i]].center;
-      // Found in the last frame: the displacement is the velocity. Found again after lost_frames frames of prediction
-      // (position is then the predicted one): the prediction's miss is spread over the frames it was away.
-      t.velocity = t.found ? p - t.position : t.velocity + (p - t.position) / static_cast<double>(t.lost_frames + 1);
-      t.position = p;
-      t.found = true;
-      t.lost_frames = 0;
-    }
-    else
-    {
-      t.position = predicted[i];
-      t.found = false;
-      ++t.lost_frames;
-      if (t.lost_frames > 3)
-      {
-        t.velocity *= 0.5;
-      }
-    }
+    advance(tracks_[i], match[i] >= 0, match[i] >= 0 ? blobs[match[i]].center : predicted[i]);
   }
 }
 
