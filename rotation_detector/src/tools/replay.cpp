@@ -59,106 +59,86 @@ bool setField(rotation_detector::ThresholdsConfig& c, const std::string& assignm
   }
   return rotation_detector::setThreshold(c, assignment.substr(0, eq), value, error);
 }
-}  // namespace
-
-int main(int argc, char** argv)
+struct Options
 {
-  if (argc < 2)
-  {
-    std::fprintf(stderr,
-                 "usage: %s BAG|VIDEO [--method rigid|paper] [--topic TOPIC] [--fps FPS] [--start FRAME] "
-                 "[--set NAME=VALUE]...\n",
-                 argv[0]);
-    return 2;
-  }
   std::string topic = "/gelsight/image_raw";
   double fps = 25.0;
   int start = 0;
   rotation_detector::ThresholdsConfig thresholds = rotation_detector::ThresholdsConfig::__getDefault__();
+};
+
+/// The options after the input path; false (with the reason on stderr) for a bad one.
+bool parseOptions(int argc, char** argv, Options& o)
+{
   for (int i = 2; i + 1 < argc; i += 2)
   {
-    if (!std::strcmp(argv[i], "--method"))
+    const std::string name = argv[i], value = argv[i + 1];
+    std::string error;
+    if (name == "--method" && value != "rigid" && value != "paper")
+      error = "--method must be rigid or paper, not " + value;
+    else if (name == "--method")
+      o.thresholds.method = value;
+    else if (name == "--topic")
+      o.topic = value;
+    else if (name == "--start")
+      o.start = std::atoi(value.c_str());
+    else if (name == "--fps")
+      o.fps = std::atof(value.c_str());
+    else if (name == "--set")
     {
-      const std::string m = argv[i + 1];
-      if (m != "rigid" && m != "paper")
-      {
-        std::fprintf(stderr, "--method must be rigid or paper, not %s\n", m.c_str());
-        return 2;
-      }
-      thresholds.method = m;
-    }
-    else if (!std::strcmp(argv[i], "--topic"))
-    {
-      topic = argv[i + 1];
-    }
-    else if (!std::strcmp(argv[i], "--start"))
-    {
-      start = std::atoi(argv[i + 1]);
-    }
-    else if (!std::strcmp(argv[i], "--fps"))
-    {
-      fps = std::atof(argv[i + 1]);
-    }
-    else if (!std::strcmp(argv[i], "--set"))
-    {
-      std::string error;
-      if (!setField(thresholds, argv[i + 1], error))
-      {
-        std::fprintf(stderr, "--set %s: %s\n", argv[i + 1], error.c_str());
-        return 2;
-      }
+      if (!setField(o.thresholds, value, error))
+        error = "--set " + value + ": " + error;
     }
     else
+      error = "unknown option " + name;
+    if (!error.empty())
     {
-      std::fprintf(stderr, "unknown option %s\n", argv[i]);
-      return 2;
+      std::fprintf(stderr, "%s\n", error.c_str());
+      return false;
     }
   }
-  rotation_detector::DetectorConfig config;
-  std::string invalid;
-  if (!rotation_detector::toCore(thresholds, config, invalid))
+  return true;
+}
+
+/// Every frame of a video file from --start, stamped at --fps.
+int replayVideo(const std::string& path, const rotation_detector::DetectorConfig& config, const Options& o)
+{
+  cv::VideoCapture video(path);
+  if (!video.isOpened())
   {
-    std::fprintf(stderr, "bad configuration: %s\n", invalid.c_str());
-    return 2;
+    std::fprintf(stderr, "cannot open video %s\n", path.c_str());
+    return 1;
   }
-  const std::string path = argv[1];
-  const auto ends = [&](const char* ext) {
-    return path.size() > std::strlen(ext) && path.compare(path.size() - std::strlen(ext), std::string::npos, ext) == 0;
-  };
-  if (ends(".avi") || ends(".mp4") || ends(".mkv"))
+  rotation_detector::RotationDetector detector(config);
+  printHeader();
+  cv::Mat frame;
+  for (int i = 0; video.read(frame); ++i)
   {
-    cv::VideoCapture video(path);
-    if (!video.isOpened())
+    if (i >= o.start)
     {
-      std::fprintf(stderr, "cannot open video %s\n", path.c_str());
-      return 1;
+      printRow(detector, frame, i, i / o.fps);
     }
-    rotation_detector::RotationDetector detector(config);
-    printHeader();
-    cv::Mat frame;
-    for (int i = 0; video.read(frame); ++i)
-    {
-      if (i >= start)
-      {
-        printRow(detector, frame, i, i / fps);
-      }
-    }
-    return 0;
   }
+  return 0;
+}
+
+/// Every image on --topic of a bag from --start, at its stamp; one that does not convert is said and counted.
+int replayBag(const std::string& path, const rotation_detector::DetectorConfig& config, const Options& o)
+{
   rosbag::Bag bag;
   try
   {
-    bag.open(argv[1], rosbag::bagmode::Read);
+    bag.open(path, rosbag::bagmode::Read);
   }
   catch (const rosbag::BagException& e)
   {
-    std::fprintf(stderr, "cannot open %s: %s\n", argv[1], e.what());
+    std::fprintf(stderr, "cannot open %s: %s\n", path.c_str(), e.what());
     return 1;
   }
   rotation_detector::RotationDetector detector(config);
   printHeader();
   int frame = 0;
-  for (const rosbag::MessageInstance& m : rosbag::View(bag, rosbag::TopicQuery(topic)))
+  for (const rosbag::MessageInstance& m : rosbag::View(bag, rosbag::TopicQuery(o.topic)))
   {
     sensor_msgs::Image::ConstPtr msg = m.instantiate<sensor_msgs::Image>();
     if (!msg)
@@ -176,11 +156,45 @@ int main(int argc, char** argv)
       ++frame;
       continue;
     }
-    if (frame >= start)
+    if (frame >= o.start)
     {
       printRow(detector, cv->image, frame, msg->header.stamp.toSec());
     }
     ++frame;
   }
   return 0;
+}
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  if (argc < 2)
+  {
+    std::fprintf(stderr,
+                 "usage: %s BAG|VIDEO [--method rigid|paper] [--topic TOPIC] [--fps FPS] [--start FRAME] "
+                 "[--set NAME=VALUE]...\n",
+                 argv[0]);
+    return 2;
+  }
+  Options options;
+  if (!parseOptions(argc, argv, options))
+  {
+    return 2;
+  }
+  rotation_detector::DetectorConfig config;
+  std::string invalid;
+  if (!rotation_detector::toCore(options.thresholds, config, invalid))
+  {
+    std::fprintf(stderr, "bad configuration: %s\n", invalid.c_str());
+    return 2;
+  }
+  const std::string path = argv[1];
+  const auto ends = [&](const char* ext) {
+    return path.size() > std::strlen(ext) && path.compare(path.size() - std::strlen(ext), std::string::npos, ext) == 0;
+  };
+  if (ends(".avi") || ends(".mp4") || ends(".mkv"))
+  {
+    return replayVideo(path, config, options);
+  }
+  return replayBag(path, config, options);
 }
