@@ -476,16 +476,69 @@ def _as_rng(rng):
     return np.random.default_rng(rng)
 
 
-def render(scene, camera, rng=None, noise=True, noise_model=None):
-    """Ray-casts the scene; returns a RenderResult (cloud in the camera frame plus ground truth).
+def _cast_floor(o, d, table, t_best, surface, cos_inc):
+    """Intersects the rays with the floor, seen from above, and keeps the hits nearer than the best so far.
 
-    ``rng``: a numpy Generator or a seed (None: fresh entropy). ``noise=False`` gives the exact geometry.
+    Updates ``t_best``, ``surface`` and ``cos_inc`` in place.
     """
-    model = NoiseModel() if noise_model is None else noise_model
-    h, w = camera.shape
-    n_pix = h * w
-    rays_cam = camera.rays.reshape(-1, 3)
-    z_unit = rays_cam[:, 2]
+    if o[2] > table.floor_z:
+        t = np.where(d[2] < 0, (table.floor_z - o[2]) / d[2], np.inf)
+        closer = t < t_best
+        t_best[closer] = t[closer]
+        surface[closer] = SURFACE_FLOOR
+        cos_inc[closer] = np.abs(d[2][closer])
+
+
+def _cast_table(o, d, table, t_best, surface, cos_inc):
+    """Intersects the rays with the table (a box from the floor to its top) and keeps the nearer hits.
+
+    A hit on the top face counts as the table top, any other face as a table side. Updates ``t_best``,
+    ``surface`` and ``cos_inc`` in place.
+    """
+    lo = np.array([table.x_min, table.y_min, table.floor_z])
+    hi = np.array([table.x_max, table.y_max, table.height])
+    t_in, t_out, axis = _slabs(o, d, lo, hi)
+    closer = (t_in <= t_out) & (t_in > 0) & (t_in < t_best)
+    t_best[closer] = t_in[closer]
+    surface[closer] = np.where(axis[closer] == 2, SURFACE_TABLE_TOP, SURFACE_TABLE_SIDE)
+    cos_inc[closer] = _axis_cos(d[:, closer], axis[closer])
+
+
+def _cast_object(o, d, obj, table_height, t_best, surface, cos_inc):
+    """Intersects the rays with the object and keeps the nearer hits.
+
+    Works in the object's own frame and only for the rays that pass its bounding sphere. Updates ``t_best``,
+    ``surface`` and ``cos_inc`` in place.
+    """
+    centre, rot = obj.pose(table_height)
+    rel = centre - o
+    along = rel @ d
+    radius = 0.5 * math.sqrt(obj.length ** 2 + obj.width ** 2 + obj.height ** 2) + 1e-6
+    near = rel @ rel - along * along <= radius * radius
+    near &= (along > 0) | (rel @ rel <= radius * radius)
+    idx = np.flatnonzero(near)
+    if idx.size:
+        o_obj = rot.T @ (o - centre)
+        d_obj = rot.T @ d[:, idx]
+        d_obj[np.abs(d_obj) < _TINY] = _TINY
+        if obj.shape == 'cylinder':
+            t, cos = _hit_cylinder(o_obj, d_obj, obj.length / 2, obj.width / 2, obj.height / 2)
+        else:
+            t, cos = _hit_box(o_obj, d_obj, (obj.length / 2, obj.width / 2, obj.height / 2))
+        closer = t < t_best[idx]
+        sel = idx[closer]
+        t_best[sel] = t[closer]
+        surface[sel] = SURFACE_OBJECT
+        cos_inc[sel] = cos[closer]
+
+
+def _cast_rays(scene, camera):
+    """Casts one ray per pixel at the floor, the table and the object, keeping the nearest hit.
+
+    Returns flat (H * W,) arrays: the range to the surface hit (inf for none), which surface (SURFACE_*)
+    and the |cos| of the incidence angle there.
+    """
+    n_pix = camera.shape[0] * camera.shape[1]
     # Structure of arrays (3, N): contiguous rows keep the per-axis arithmetic fast.
     d = camera.rotation @ camera.rays_soa
     d[np.abs(d) < _TINY] = _TINY
@@ -495,88 +548,52 @@ def render(scene, camera, rng=None, noise=True, noise_model=None):
     t_best = np.full(n_pix, np.inf)
     surface = np.zeros(n_pix, dtype=np.uint8)
     cos_inc = np.zeros(n_pix)
-
-    # Floor, seen from above.
-    if o[2] > table.floor_z:
-        t = np.where(d[2] < 0, (table.floor_z - o[2]) / d[2], np.inf)
-        closer = t < t_best
-        t_best[closer] = t[closer]
-        surface[closer] = SURFACE_FLOOR
-        cos_inc[closer] = np.abs(d[2][closer])
-
-    # Table: a box from the floor to its top.
-    lo = np.array([table.x_min, table.y_min, table.floor_z])
-    hi = np.array([table.x_max, table.y_max, table.height])
-    t_in, t_out, axis = _slabs(o, d, lo, hi)
-    closer = (t_in <= t_out) & (t_in > 0) & (t_in < t_best)
-    t_best[closer] = t_in[closer]
-    surface[closer] = np.where(axis[closer] == 2, SURFACE_TABLE_TOP, SURFACE_TABLE_SIDE)
-    cos_inc[closer] = _axis_cos(d[:, closer], axis[closer])
-
-    # The object, intersected in its own frame, only for the rays that pass its bounding sphere.
+    _cast_floor(o, d, table, t_best, surface, cos_inc)
+    _cast_table(o, d, table, t_best, surface, cos_inc)
     if scene.obj is not None:
-        obj = scene.obj
-        centre, rot = obj.pose(table.height)
-        rel = centre - o
-        along = rel @ d
-        radius = 0.5 * math.sqrt(obj.length ** 2 + obj.width ** 2 + obj.height ** 2) + 1e-6
-        near = rel @ rel - along * along <= radius * radius
-        near &= (along > 0) | (rel @ rel <= radius * radius)
-        idx = np.flatnonzero(near)
-        if idx.size:
-            o_obj = rot.T @ (o - centre)
-            d_obj = rot.T @ d[:, idx]
-            d_obj[np.abs(d_obj) < _TINY] = _TINY
-            if obj.shape == 'cylinder':
-                t, cos = _hit_cylinder(o_obj, d_obj, obj.length / 2, obj.width / 2, obj.height / 2)
-            else:
-                t, cos = _hit_box(o_obj, d_obj, (obj.length / 2, obj.width / 2, obj.height / 2))
-            closer = t < t_best[idx]
-            sel = idx[closer]
-            t_best[sel] = t[closer]
-            surface[sel] = SURFACE_OBJECT
-            cos_inc[sel] = cos[closer]
+        _cast_object(o, d, scene.obj, table.height, t_best, surface, cos_inc)
+    return t_best, surface, cos_inc
 
-    hit = np.isfinite(t_best)
-    valid = hit & camera.fov_mask.reshape(-1)
-    r = t_best
 
-    if noise:
-        model.validate()
-        gen = _as_rng(rng)
-        # Always the same draws, in the same order: reproducible for a seed whatever the scene.
-        gauss = gen.standard_normal(n_pix)
-        drop = gen.random(n_pix)
-        fly_pick = gen.random(n_pix)
-        fly_mix = gen.random(n_pix)
-        r_map = t_best.reshape(h, w)
-        edge = _discontinuities(r_map, model.edge_abs + model.edge_rel * r_map).reshape(-1)
-        r_hit = np.where(hit, t_best, 0.0)
-        r = np.where(hit, r_hit + model.sigma(r_hit) * gauss, np.inf)
-        flying = edge & (fly_pick < model.flying_fraction)
-        valid &= ~edge | flying
-        if model.flying_fraction > 0:
-            near_r, far_r = _neighbourhood_min_max(r_map)
-            mixed = (near_r + fly_mix.reshape(h, w) * (far_r - near_r)).reshape(-1)
-            flying &= np.isfinite(mixed)
-            r = np.where(flying, mixed, r)
-        valid &= drop >= model.dropout
-        valid &= cos_inc >= model.min_cos_incidence
-        valid &= r > 0
-        if model.depth_step > 0:
-            zq = np.round(np.where(valid, r, 0.0) * z_unit / model.depth_step) * model.depth_step
-            r = np.where(valid, zq / z_unit, r)
+def _add_noise(t_best, hit, valid, cos_inc, z_unit, shape, model, rng):
+    """Applies the sensor imperfections of ``model`` to the true ranges ``t_best`` of an (H, W) image.
 
-    with np.errstate(invalid='ignore'):
-        z = r * z_unit
-        valid &= (z >= camera.min_depth) & (z <= camera.max_depth)
+    Range noise, invalidation at depth discontinuities (or a mixed range for the kept flying pixels),
+    random dropouts, no return at grazing incidence, depth quantisation. Returns the measured ranges and
+    the validity mask, which is ``valid`` narrowed in place.
+    """
+    model.validate()
+    h, w = shape
+    n_pix = h * w
+    gen = _as_rng(rng)
+    # Always the same draws, in the same order: reproducible for a seed whatever the scene.
+    gauss = gen.standard_normal(n_pix)
+    drop = gen.random(n_pix)
+    fly_pick = gen.random(n_pix)
+    fly_mix = gen.random(n_pix)
+    r_map = t_best.reshape(h, w)
+    edge = _discontinuities(r_map, model.edge_abs + model.edge_rel * r_map).reshape(-1)
+    r_hit = np.where(hit, t_best, 0.0)
+    r = np.where(hit, r_hit + model.sigma(r_hit) * gauss, np.inf)
+    flying = edge & (fly_pick < model.flying_fraction)
+    valid &= ~edge | flying
+    if model.flying_fraction > 0:
+        near_r, far_r = _neighbourhood_min_max(r_map)
+        mixed = (near_r + fly_mix.reshape(h, w) * (far_r - near_r)).reshape(-1)
+        flying &= np.isfinite(mixed)
+        r = np.where(flying, mixed, r)
+    valid &= drop >= model.dropout
+    valid &= cos_inc >= model.min_cos_incidence
+    valid &= r > 0
+    if model.depth_step > 0:
+        zq = np.round(np.where(valid, r, 0.0) * z_unit / model.depth_step) * model.depth_step
+        r = np.where(valid, zq / z_unit, r)
+    return r, valid
 
-    points = (rays_cam * np.where(valid, r, np.nan)[:, None]).astype(np.float32)
 
-    label = np.zeros(n_pix, dtype=np.uint8)
-    label[valid] = LABEL_TABLE
-    label[valid & (surface == SURFACE_OBJECT)] = LABEL_OBJECT
-
+def _colours(scene, surface, cos_inc, valid):
+    """(H * W, 3) uint8 colour per pixel: the colour of the surface hit, shaded, 0 where invalid."""
+    table = scene.table
     colors = np.zeros((5, 3))
     colors[SURFACE_FLOOR] = table.floor_color
     colors[SURFACE_TABLE_TOP] = table.top_color
@@ -587,7 +604,35 @@ def render(scene, camera, rng=None, noise=True, noise_model=None):
     shade = 0.55 + 0.45 * np.minimum(cos_inc, 1.0)
     rgb = (colors[surface] * shade[:, None] + 0.5).astype(np.uint8)
     rgb[~valid] = 0
+    return rgb
 
+
+def render(scene, camera, rng=None, noise=True, noise_model=None):
+    """Ray-casts the scene; returns a RenderResult (cloud in the camera frame plus ground truth).
+
+    ``rng``: a numpy Generator or a seed (None: fresh entropy). ``noise=False`` gives the exact geometry.
+    """
+    model = NoiseModel() if noise_model is None else noise_model
+    h, w = camera.shape
+    rays_cam = camera.rays.reshape(-1, 3)
+    z_unit = rays_cam[:, 2]
+    t_best, surface, cos_inc = _cast_rays(scene, camera)
+
+    hit = np.isfinite(t_best)
+    valid = hit & camera.fov_mask.reshape(-1)
+    r = t_best
+    if noise:
+        r, valid = _add_noise(t_best, hit, valid, cos_inc, z_unit, (h, w), model, rng)
+
+    with np.errstate(invalid='ignore'):
+        z = r * z_unit
+        valid &= (z >= camera.min_depth) & (z <= camera.max_depth)
+
+    points = (rays_cam * np.where(valid, r, np.nan)[:, None]).astype(np.float32)
+    label = np.zeros(h * w, dtype=np.uint8)
+    label[valid] = LABEL_TABLE
+    label[valid & (surface == SURFACE_OBJECT)] = LABEL_OBJECT
+    rgb = _colours(scene, surface, cos_inc, valid)
     return RenderResult(points=points.reshape(h, w, 3), rgb=rgb.reshape(h, w, 3), label=label.reshape(h, w),
                         surface=surface.reshape(h, w), true_range=t_best.reshape(h, w))
 
