@@ -241,51 +241,16 @@ private:
     input_diagnostic_->tick(msg->header.stamp);
     pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
     pcl::fromROSMsg(*msg, *cloud);
-    const std::string& cloud_frame = msg->header.frame_id;
-    const std::string out_frame = target_frame_.empty() ? cloud_frame : target_frame_;
-
-    // cloud -> target (and cloud -> up frame) before measuring: the up direction and the target point need them.
+    const std::string out_frame = target_frame_.empty() ? msg->header.frame_id : target_frame_;
     Eigen::Isometry3d cloud_to_target = Eigen::Isometry3d::Identity();
-    if (out_frame != cloud_frame && !lookup(out_frame, cloud_frame, msg->header.stamp, cloud_to_target))
-    {
-      return;
-    }
-    Eigen::Vector3f up = up_param_;
-    if (!up_frame_.empty())
-    {
-      Eigen::Isometry3d cloud_to_up = Eigen::Isometry3d::Identity();
-      if (up_frame_ != cloud_frame && !lookup(up_frame_, cloud_frame, msg->header.stamp, cloud_to_up))
-      {
-        return;
-      }
-      // +z of up_frame expressed in the cloud frame.
-      up = (cloud_to_up.linear().transpose() * Eigen::Vector3d::UnitZ()).cast<float>();
-    }
-
-    // This cloud's settings: the configured ones with its up direction and target point.
     Params p;
+    if (!cloudParams(msg->header, out_frame, cloud_to_target, p))
     {
-      std::lock_guard<std::mutex> lock(mutex_);
-      p = params_;
-    }
-    p.up = up;
-    p.use_target_point = use_target_point_;
-    if (use_target_point_)
-    {
-      p.target_point = (cloud_to_target.inverse() * target_point_.cast<double>()).cast<float>();
-    }
-    const std::string invalid = p.validate();
-    if (!invalid.empty())
-    {
-      NODELET_ERROR_THROTTLE(5.0, "Cannot measure the cloud on %s: %s (check up_frame / up)",
-                             subscriber_.getTopic().c_str(), invalid.c_str());
-      drop(diagnostic_msgs::DiagnosticStatus::ERROR, invalid);
       return;
     }
     const auto t0 = std::chrono::steady_clock::now();
     const Result r = ObjectSizeEstimator(p).estimate(cloud);
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-
     if (!r.hasObject())
     {
       NODELET_WARN_THROTTLE(5.0, "No object measured in the cloud on %s: %s", subscriber_.getTopic().c_str(),
@@ -299,10 +264,63 @@ private:
       NODELET_WARN_THROTTLE(5.0, "The object touches the edge of the %s: its size may be cut short (%s)",
                             r.at_image_border ? "image" : "workspace box", r.message.c_str());
     }
+    const ObjectDimensions out = toMessage(r, msg->header.stamp, out_frame, cloud_to_target);
+    object_publisher_.publish(out);
+    setStatus(r.status == Status::kOk ? diagnostic_msgs::DiagnosticStatus::OK : diagnostic_msgs::DiagnosticStatus::WARN,
+              r.message, ms, &out);
+    publishMarkers(out);
+    publishPoints(*cloud, r, msg->header);
+  }
 
+  /// This cloud's settings: the configured ones with its up direction and target point, which need cloud -> target
+  /// (and cloud -> up frame) from tf; false (said, counted as dropped) without them or when they do not validate.
+  bool cloudParams(const std_msgs::Header& header, const std::string& out_frame, Eigen::Isometry3d& cloud_to_target,
+                   Params& p)
+  {
+    const std::string& cloud_frame = header.frame_id;
+    if (out_frame != cloud_frame && !lookup(out_frame, cloud_frame, header.stamp, cloud_to_target))
+    {
+      return false;
+    }
+    Eigen::Vector3f up = up_param_;
+    if (!up_frame_.empty())
+    {
+      Eigen::Isometry3d cloud_to_up = Eigen::Isometry3d::Identity();
+      if (up_frame_ != cloud_frame && !lookup(up_frame_, cloud_frame, header.stamp, cloud_to_up))
+      {
+        return false;
+      }
+      // +z of up_frame expressed in the cloud frame.
+      up = (cloud_to_up.linear().transpose() * Eigen::Vector3d::UnitZ()).cast<float>();
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      p = params_;
+    }
+    p.up = up;
+    p.use_target_point = use_target_point_;
+    if (use_target_point_)
+    {
+      p.target_point = (cloud_to_target.inverse() * target_point_.cast<double>()).cast<float>();
+    }
+    const std::string invalid = p.validate();
+    if (invalid.empty())
+    {
+      return true;
+    }
+    NODELET_ERROR_THROTTLE(5.0, "Cannot measure the cloud on %s: %s (check up_frame / up)",
+                           subscriber_.getTopic().c_str(), invalid.c_str());
+    drop(diagnostic_msgs::DiagnosticStatus::ERROR, invalid);
+    return false;
+  }
+
+  /// The result in the target frame; the table plane n . p + d = 0 too (n' = R n, d' = d - n' . t).
+  static ObjectDimensions toMessage(const Result& r, const ros::Time& stamp, const std::string& frame,
+                                    const Eigen::Isometry3d& cloud_to_target)
+  {
     ObjectDimensions out;
-    out.header.stamp = msg->header.stamp;
-    out.header.frame_id = out_frame;
+    out.header.stamp = stamp;
+    out.header.frame_id = frame;
     out.length = r.length;
     out.width = r.width;
     out.height = r.height;
@@ -311,16 +329,10 @@ private:
     pose.linear() = r.orientation.cast<double>().normalized().toRotationMatrix();
     pose.translation() = r.position.cast<double>();
     out.pose = tf2::toMsg(cloud_to_target * pose);
-    // Plane n . p + d = 0 in the cloud frame; in the target frame n' = R n, d' = d - n' . t.
     const Eigen::Vector3d n = cloud_to_target.linear() * r.plane.head<3>().cast<double>();
     const double d = r.plane[3] - n.dot(cloud_to_target.translation());
     out.table_plane = { n.x(), n.y(), n.z(), d };
-    object_publisher_.publish(out);
-
-    setStatus(r.status == Status::kOk ? diagnostic_msgs::DiagnosticStatus::OK : diagnostic_msgs::DiagnosticStatus::WARN,
-              r.message, ms, &out);
-    publishMarkers(out);
-    publishPoints(*cloud, r, msg->header);
+    return out;
   }
 
   bool lookup(const std::string& target, const std::string& source, const ros::Time& stamp, Eigen::Isometry3d& out)

@@ -81,6 +81,79 @@ size_t finitePoints(const Cloud& c)
 {
   return std::count_if(c.begin(), c.end(), [](const pcl::PointXYZ& p) { return std::isfinite(p.z); });
 }
+/// The real clouds (mOSD and PCL scenes) under the datasets' up direction; their median times.
+std::vector<double> realClouds(const std::string& data, int runs)
+{
+  // The datasets are optical frames of cameras looking ~45 deg down (see evaluate_mosd).
+  Params real;
+  real.up = Eigen::Vector3f(0.f, -1.f, -1.f);
+  std::vector<std::string> files;
+  for (int id : { 0, 10, 31, 43, 47 })
+    files.push_back(data + "/tabletop/mosd/test" + std::to_string(id) + ".pcd");
+  files.push_back(data + "/tabletop/pcl/table_scene_mug_stereo_textured.pcd");
+  files.push_back(data + "/tabletop/pcl/milk_cartoon_all_small_clorox.pcd");
+  std::vector<double> medians;
+  for (const auto& f : files)
+  {
+    Cloud::Ptr cloud(new Cloud);
+    if (pcl::io::loadPCDFile(f, *cloud) < 0)
+    {
+      std::printf("%-40s cannot read, skipped\n", f.c_str());
+      continue;
+    }
+    const Timing t = timeIt(ObjectSizeEstimator(real), cloud, runs);
+    medians.push_back(t.median);
+    std::printf("%-40s %8zu %8zu %8.1f %8.1f  %s\n", f.substr(f.rfind('/') + 1).c_str(), cloud->size(),
+                finitePoints(*cloud), t.median, t.p90, object_size::toString(t.last.status));
+  }
+  return medians;
+}
+
+/// Synthetic Azure Kinect NFOV unbinned clouds, three noise seeds; their median times.
+std::vector<double> kinectClouds(int runs)
+{
+  std::vector<double> medians;
+  for (uint32_t seed = 1; seed <= 3; ++seed)
+  {
+    Params p;
+    const Cloud::Ptr cloud = syntheticScene(640, 576, p, seed);
+    const Timing t = timeIt(ObjectSizeEstimator(p), cloud, runs);
+    medians.push_back(t.median);
+    std::printf("%-40s %8zu %8zu %8.1f %8.1f  %s (L %.1f mm)\n",
+                ("synthetic 640x576 seed " + std::to_string(seed)).c_str(), cloud->size(), finitePoints(*cloud),
+                t.median, t.p90, object_size::toString(t.last.status), 1e3 * t.last.length);
+  }
+  return medians;
+}
+
+/// The synthetic scene at four resolutions, also with a coarser voxel and without the smoothing.
+void scaling(int runs)
+{
+  std::printf("\nScaling (synthetic scene, same field of view):\n");
+  std::printf("%-12s %8s %8s %8s %8s %12s %12s\n", "size", "points", "finite", "median", "p90", "voxel 0.01",
+              "no smoothing");
+  const std::vector<std::pair<int, int>> sizes = { { 320, 250 }, { 452, 354 }, { 640, 576 }, { 1280, 800 } };
+  for (const auto& [w, h] : sizes)
+  {
+    Params p;
+    const Cloud::Ptr cloud = syntheticScene(w, h, p, 1);
+    const Timing t = timeIt(ObjectSizeEstimator(p), cloud, runs);
+    Params coarse = p;
+    coarse.voxel_leaf = 0.01f;
+    const Timing tc = timeIt(ObjectSizeEstimator(coarse), cloud, std::max(1, runs / 2));
+    Params raw = p;
+    raw.smooth_neighbours = 0;
+    const Timing tr = timeIt(ObjectSizeEstimator(raw), cloud, std::max(1, runs / 2));
+    std::printf("%4dx%-7d %8zu %8zu %8.1f %8.1f %12.1f %12.1f\n", w, h, cloud->size(), finitePoints(*cloud), t.median,
+                t.p90, tc.median, tr.median);
+  }
+}
+
+double median(std::vector<double> v)
+{
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
 }  // namespace
 
 int main(int argc, char** argv)
@@ -102,67 +175,10 @@ int main(int argc, char** argv)
   }
   std::printf("estimate() wall time, %d runs per cloud (run under taskset -c 0 for one core)\n\n", runs);
   std::printf("%-40s %8s %8s %8s %8s  %s\n", "cloud", "points", "finite", "median", "p90", "status");
-
-  // The datasets are optical frames of cameras looking ~45 deg down (see evaluate_mosd).
-  Params real;
-  real.up = Eigen::Vector3f(0.f, -1.f, -1.f);
-  std::vector<std::string> files;
-  for (int id : { 0, 10, 31, 43, 47 })
-    files.push_back(data + "/tabletop/mosd/test" + std::to_string(id) + ".pcd");
-  files.push_back(data + "/tabletop/pcl/table_scene_mug_stereo_textured.pcd");
-  files.push_back(data + "/tabletop/pcl/milk_cartoon_all_small_clorox.pcd");
-  std::vector<double> real_medians;
-  for (const auto& f : files)
-  {
-    Cloud::Ptr cloud(new Cloud);
-    if (pcl::io::loadPCDFile(f, *cloud) < 0)
-    {
-      std::printf("%-40s cannot read, skipped\n", f.c_str());
-      continue;
-    }
-    const Timing t = timeIt(ObjectSizeEstimator(real), cloud, runs);
-    real_medians.push_back(t.median);
-    std::printf("%-40s %8zu %8zu %8.1f %8.1f  %s\n", f.substr(f.rfind('/') + 1).c_str(), cloud->size(),
-                finitePoints(*cloud), t.median, t.p90, object_size::toString(t.last.status));
-  }
-
-  // Synthetic Azure Kinect NFOV unbinned clouds, three noise seeds.
-  std::vector<double> kinect_medians;
-  for (uint32_t seed = 1; seed <= 3; ++seed)
-  {
-    Params p;
-    const Cloud::Ptr cloud = syntheticScene(640, 576, p, seed);
-    const Timing t = timeIt(ObjectSizeEstimator(p), cloud, runs);
-    kinect_medians.push_back(t.median);
-    std::printf("%-40s %8zu %8zu %8.1f %8.1f  %s (L %.1f mm)\n",
-                ("synthetic 640x576 seed " + std::to_string(seed)).c_str(), cloud->size(), finitePoints(*cloud),
-                t.median, t.p90, object_size::toString(t.last.status), 1e3 * t.last.length);
-  }
-
-  std::printf("\nScaling (synthetic scene, same field of view):\n");
-  std::printf("%-12s %8s %8s %8s %8s %12s %12s\n", "size", "points", "finite", "median", "p90", "voxel 0.01",
-              "no smoothing");
-  const std::vector<std::pair<int, int>> sizes = { { 320, 250 }, { 452, 354 }, { 640, 576 }, { 1280, 800 } };
-  for (const auto& [w, h] : sizes)
-  {
-    Params p;
-    const Cloud::Ptr cloud = syntheticScene(w, h, p, 1);
-    const Timing t = timeIt(ObjectSizeEstimator(p), cloud, runs);
-    Params coarse = p;
-    coarse.voxel_leaf = 0.01f;
-    const Timing tc = timeIt(ObjectSizeEstimator(coarse), cloud, std::max(1, runs / 2));
-    Params raw = p;
-    raw.smooth_neighbours = 0;
-    const Timing tr = timeIt(ObjectSizeEstimator(raw), cloud, std::max(1, runs / 2));
-    std::printf("%4dx%-7d %8zu %8zu %8.1f %8.1f %12.1f %12.1f\n", w, h, cloud->size(), finitePoints(*cloud), t.median,
-                t.p90, tc.median, tr.median);
-  }
-  auto med = [](std::vector<double> v)
-  {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : v[v.size() / 2];
-  };
+  const std::vector<double> real_medians = realClouds(data, runs);
+  const std::vector<double> kinect_medians = kinectClouds(runs);
+  scaling(runs);
   std::printf("\nmedian over real clouds %.1f ms; over synthetic 640x576 %.1f ms (target <= 100 ms on one core)\n",
-              med(real_medians), med(kinect_medians));
+              median(real_medians), median(kinect_medians));
   return 0;
 }
