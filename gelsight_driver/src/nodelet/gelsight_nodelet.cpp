@@ -77,6 +77,28 @@ private:
   }
 
   /// Reads and checks every parameter; a bad one is fatal, with a message that names it.
+  /// Empty when the numeric parameters are in range, else the sentence that names the first that is not.
+  std::string checkParameters() const
+  {
+    if (!(fps_ >= 0.0 && fps_ <= 1000.0))
+      return "Parameter ~fps is " + std::to_string(fps_) + "; it must be in [0, 1000] (0 = the source's own rate)";
+    if (!capture_.fourcc.empty() && capture_.fourcc.size() != 4)
+      return "Parameter ~fourcc is '" + capture_.fourcc + "'; it must be 4 characters such as MJPG, or empty";
+    if (capture_.width < 0 || capture_.height < 0)
+      return "Parameters ~capture_width/~capture_height must be >= 0 (0 = the device's default)";
+    if (!(capture_.open_timeout > 0.0 && capture_.read_timeout > 0.0))
+      return "Parameters ~open_timeout and ~read_timeout must be > 0 s";
+    if (!(retry_min_ > 0.0 && retry_min_ <= retry_max_))
+      return "Parameters ~retry_min and ~retry_max must satisfy 0 < retry_min <= retry_max (seconds)";
+    if (!(rate_tolerance_ > 0.0 && rate_tolerance_ < 1.0))
+      return "Parameter ~rate_tolerance must be in (0, 1)";
+    if (!(black_level_ >= 0.0 && black_level_ <= 255.0))
+      return "Parameter ~black_level must be in [0, 255] (0 = keep all-black frames)";
+    if (frame_id_.empty())
+      return "Parameter ~frame_id must not be empty";
+    return "";
+  }
+
   bool readParameters()
   {
     ros::NodeHandle& pnh = getPrivateNodeHandle();
@@ -120,38 +142,10 @@ private:
     pnh.param("wait_for_subscriber", wait_for_subscriber_, false);
     pnh.param("black_level", black_level_, 5.0);
 
-    if (!(fps_ >= 0.0 && fps_ <= 1000.0))
+    const std::string bad = checkParameters();
+    if (!bad.empty())
     {
-      return fatal("Parameter ~fps is " + std::to_string(fps_) +
-                   "; it must be in [0, 1000] (0 = the source's own rate)");
-    }
-    if (!capture_.fourcc.empty() && capture_.fourcc.size() != 4)
-    {
-      return fatal("Parameter ~fourcc is '" + capture_.fourcc + "'; it must be 4 characters such as MJPG, or empty");
-    }
-    if (capture_.width < 0 || capture_.height < 0)
-    {
-      return fatal("Parameters ~capture_width/~capture_height must be >= 0 (0 = the device's default)");
-    }
-    if (!(capture_.open_timeout > 0.0 && capture_.read_timeout > 0.0))
-    {
-      return fatal("Parameters ~open_timeout and ~read_timeout must be > 0 s");
-    }
-    if (!(retry_min_ > 0.0 && retry_min_ <= retry_max_))
-    {
-      return fatal("Parameters ~retry_min and ~retry_max must satisfy 0 < retry_min <= retry_max (seconds)");
-    }
-    if (!(rate_tolerance_ > 0.0 && rate_tolerance_ < 1.0))
-    {
-      return fatal("Parameter ~rate_tolerance must be in (0, 1)");
-    }
-    if (!(black_level_ >= 0.0 && black_level_ <= 255.0))
-    {
-      return fatal("Parameter ~black_level must be in [0, 255] (0 = keep all-black frames)");
-    }
-    if (frame_id_.empty())
-    {
-      return fatal("Parameter ~frame_id must not be empty");
+      return fatal(bad);
     }
     capture_.fps = fps_ > 0 ? fps_ : 25.0;
     source_ = makeSource(spec_, capture_);

@@ -122,6 +122,22 @@ private:
     reconfigure_->updateConfig(defaults);
     reconfigure_->setCallback([this](ObjectSizeConfig& c, uint32_t) { reconfigure(c); });
 
+    startDiagnostics(nh, pnh);
+    object_publisher_ = nh.advertise<ObjectDimensions>("object", 5);
+    marker_publisher_ = pnh.advertise<visualization_msgs::MarkerArray>("markers", 2);
+    object_points_publisher_ = pnh.advertise<sensor_msgs::PointCloud2>("object_points", 2);
+    table_points_publisher_ = pnh.advertise<sensor_msgs::PointCloud2>("table_points", 2);
+    int queue = 1;
+    pnh.param("queue_size", queue, queue);
+    // Always subscribed: the output is cheap to ignore, and a planner asks for it without subscribing first.
+    subscriber_ = nh.subscribe("points", std::max(1, queue), &ObjectSizeNodelet::onCloud, this);
+    NODELET_INFO("Measuring the object in %s (target frame %s, method %s)", nh.resolveName("points").c_str(),
+                 target_frame_.empty() ? "of the cloud" : target_frame_.c_str(), defaults.method.c_str());
+  }
+
+  /// /diagnostics: the estimator's status and the input rate (~expected_rate, 5 Hz: OK from half to twice it).
+  void startDiagnostics(ros::NodeHandle& nh, ros::NodeHandle& pnh)
+  {
     updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
     updater_->setHardwareID(nh.resolveName("points"));
     updater_->add("Object size", this, &ObjectSizeNodelet::diagnose);
@@ -135,17 +151,6 @@ private:
     // period, a tick a hair early skipped a whole period (0.5 Hz). Poll it ten times as often.
     diagnostics_timer_ =
         nh.createWallTimer(ros::WallDuration(0.1), [this](const ros::WallTimerEvent&) { updater_->update(); });
-
-    object_publisher_ = nh.advertise<ObjectDimensions>("object", 5);
-    marker_publisher_ = pnh.advertise<visualization_msgs::MarkerArray>("markers", 2);
-    object_points_publisher_ = pnh.advertise<sensor_msgs::PointCloud2>("object_points", 2);
-    table_points_publisher_ = pnh.advertise<sensor_msgs::PointCloud2>("table_points", 2);
-    int queue = 1;
-    pnh.param("queue_size", queue, queue);
-    // Always subscribed: the output is cheap to ignore, and a planner asks for it without subscribing first.
-    subscriber_ = nh.subscribe("points", std::max(1, queue), &ObjectSizeNodelet::onCloud, this);
-    NODELET_INFO("Measuring the object in %s (target frame %s, method %s)", nh.resolveName("points").c_str(),
-                 target_frame_.empty() ? "of the cloud" : target_frame_.c_str(), defaults.method.c_str());
   }
 
   /// The reconfigurable settings on top of the start-up ones; false with a sentence naming the bad one.
