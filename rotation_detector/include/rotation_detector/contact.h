@@ -29,10 +29,15 @@ public:
               int kernel, double threshold, double min_area, bool learn_noise);
 
   const cv::Mat& mask() const { return mask_; }    ///< CV_8U, 255 in contact
+  int area() const { return area_; }               ///< px in contact (of mask(), counted once per frame)
   const cv::Mat& small() const { return small_; }  ///< CV_32F, the map at ~160 px wide
   double scale() const { return scale_; }          ///< small() / full size
   double noise() const { return noise_; }
-  void clearMask() { mask_.release(); }
+  void clearMask()
+  {
+    mask_.release();
+    area_ = 0;
+  }
 
 private:
   static double flickerGain(const cv::Mat& bgr, const cv::Mat& reference);
@@ -40,6 +45,7 @@ private:
 
   double noise_ = 2.0;
   double scale_ = 1.0;
+  int area_ = 0;
   cv::Mat work_, diff_, valid_, smooth_, norm_, mask_, small_;
 };
 

@@ -80,7 +80,8 @@ void ContactMap::update(const cv::Mat& bgr, const cv::Mat& reference, const cv::
       cv::drawContours(mask_, contours, static_cast<int>(i), cv::Scalar(255), cv::FILLED);
     }
   }
-  if (learn_noise && cv::countNonZero(mask_) == 0)
+  area_ = cv::countNonZero(mask_);
+  if (learn_noise && area_ == 0)
   {
     learnNoise(smooth_f);
   }

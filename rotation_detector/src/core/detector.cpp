@@ -179,10 +179,11 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
   tracker_.update(blobs, 0.5 * markers_.spacing());
   r.markers_tracked = tracker_.found();
   ++r.frame;
-  contact_.update(bgr, reference_u8_, dots_, reference_dots_, mapKernel(), config_.contact_threshold,
-                  config_.contact_min_area * size_.area(), last_.state == State::kNoContact);
-  r.contact_area = cv::countNonZero(contact_.mask());
-  const bool touching = r.contact_area >= config_.contact_min_area * size_.area();
+  const double min_area = config_.contact_min_area * size_.area();
+  contact_.update(bgr, reference_u8_, dots_, reference_dots_, mapKernel(), config_.contact_threshold, min_area,
+                  last_.state == State::kNoContact);
+  r.contact_area = contact_.area();
+  const bool touching = r.contact_area >= min_area;
   advanceContact(r, touching, bgr, stamp);
   releaseIfLetGo(r, touching);
   if (r.state == State::kStable || r.state == State::kRotating || r.state == State::kTranslating)
