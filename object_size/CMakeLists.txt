@@ -8,9 +8,9 @@ add_compile_options(-Wall -Wextra)
 find_package(catkin REQUIRED COMPONENTS diagnostic_msgs diagnostic_updater dynamic_reconfigure geometry_msgs
                                         nodelet pcl_conversions pluginlib roscpp sensor_msgs std_msgs
                                         tactile_regrasp_msgs tf2 tf2_eigen tf2_ros visualization_msgs)
-# The core needs only common, kdtree and sample_consensus. find_package(PCL ... io) drags in VTK, whose Debian
-# config fails without MPI, so the tools find pcl_io as a plain library.
-find_package(PCL REQUIRED COMPONENTS common kdtree sample_consensus)
+# The core needs common, kdtree, search, sample_consensus, filters, segmentation and surface. find_package(PCL ...
+# io) drags in VTK, whose Debian config fails without MPI, so the tools find pcl_io as a plain library.
+find_package(PCL REQUIRED COMPONENTS common kdtree search sample_consensus filters segmentation surface)
 find_package(Eigen3 REQUIRED)
 find_library(PCL_IO_LIBRARY NAMES pcl_io HINTS ${PCL_LIBRARY_DIRS})
 
@@ -30,8 +30,9 @@ add_definitions(${PCL_DEFINITIONS})
 # in core_sources.cmake (shared with standalone/ and the sanitizer build).
 include(${CMAKE_CURRENT_SOURCE_DIR}/core_sources.cmake)
 add_library(${PROJECT_NAME}_core ${CORE_SOURCES})
-target_link_libraries(${PROJECT_NAME}_core ${PCL_COMMON_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
-                      ${PCL_SAMPLE_CONSENSUS_LIBRARIES})
+target_link_libraries(${PROJECT_NAME}_core ${PCL_COMMON_LIBRARIES} ${PCL_KDTREE_LIBRARIES} ${PCL_SEARCH_LIBRARIES}
+                      ${PCL_SAMPLE_CONSENSUS_LIBRARIES} ${PCL_FILTERS_LIBRARIES} ${PCL_SEGMENTATION_LIBRARIES}
+                      ${PCL_SURFACE_LIBRARIES})
 target_compile_options(${PROJECT_NAME}_core PRIVATE -O2)
 
 # The ROS layer.

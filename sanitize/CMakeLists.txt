@@ -4,7 +4,8 @@
 # The files come from each package's core_sources.cmake, the list its own CMakeLists.txt builds; a src/core/*.cpp
 # missing from that list stops the configure step.
 cmake_minimum_required(VERSION 3.13)
-project(tactile_regrasp_sanitize CXX)
+# C as well: PCL surface finds VTK, whose MPI target needs the C language enabled.
+project(tactile_regrasp_sanitize C CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -21,7 +22,7 @@ add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 
 get_filename_component(SOURCE_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/.." ABSOLUTE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs video videoio)
-find_package(PCL REQUIRED COMPONENTS common kdtree sample_consensus)
+find_package(PCL REQUIRED COMPONENTS common kdtree search sample_consensus filters segmentation surface)
 find_package(Eigen3 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(JPEG REQUIRED)
@@ -65,8 +66,9 @@ target_link_libraries(rotation_detector_core PUBLIC ${OpenCV_LIBRARIES})
 add_library(object_size_core STATIC ${object_size_CORE_SOURCES})
 target_include_directories(object_size_core PUBLIC ${object_size_DIR}/include ${PCL_INCLUDE_DIRS})
 target_compile_definitions(object_size_core PUBLIC ${PCL_DEFINITIONS})
-target_link_libraries(object_size_core PUBLIC ${PCL_COMMON_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
-                                              ${PCL_SAMPLE_CONSENSUS_LIBRARIES} Eigen3::Eigen)
+target_link_libraries(object_size_core PUBLIC ${PCL_COMMON_LIBRARIES} ${PCL_KDTREE_LIBRARIES} ${PCL_SEARCH_LIBRARIES}
+                                              ${PCL_SAMPLE_CONSENSUS_LIBRARIES} ${PCL_FILTERS_LIBRARIES}
+                                              ${PCL_SEGMENTATION_LIBRARIES} ${PCL_SURFACE_LIBRARIES} Eigen3::Eigen)
 
 add_library(gelsight_driver_core STATIC ${gelsight_driver_CORE_SOURCES})
 target_include_directories(gelsight_driver_core PUBLIC ${gelsight_driver_DIR}/include ${OpenCV_INCLUDE_DIRS}

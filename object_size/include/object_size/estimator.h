@@ -178,7 +178,7 @@ public:
   Result measure(const pcl::PointCloud<pcl::PointXYZ>& object, const Eigen::Vector4f& plane) const;
 
 private:
-  Result run(const pcl::PointCloud<pcl::PointXYZ>& cloud) const;
+  Result run(const pcl::PointCloud<pcl::PointXYZ>::ConstPtr& cloud) const;
 
   Params params_;
 };

@@ -1,8 +1,9 @@
 /**
  * @file benchmark.cpp
  * @brief Time ObjectSizeEstimator::estimate() per cloud: the real 640x480 PCD scenes, synthetic 640x576 organised
- *        clouds (Azure Kinect NFOV unbinned) and a scaling table over cloud sizes. Run it on one core:
- *        taskset -c 0 object_size_benchmark [--data DIR] [--runs N]
+ *        clouds (Azure Kinect NFOV unbinned) and a scaling table over cloud sizes; with --voxels, our voxel grid
+ *        (steps::voxelise) against pcl::VoxelGrid on the same points. Run it on one core:
+ *        taskset -c 0 object_size_benchmark [--data DIR] [--runs N] [--voxels]
  */
 #include <algorithm>
 #include <chrono>
@@ -11,9 +12,11 @@
 #include <string>
 #include <vector>
 
+#include <pcl/filters/voxel_grid.h>
 #include <pcl/io/pcd_io.h>
 
 #include "object_size/estimator.h"
+#include "object_size/steps.h"
 
 #ifndef OBJECT_SIZE_DATA_DIR
 #define OBJECT_SIZE_DATA_DIR "../shared/data"
@@ -81,17 +84,23 @@ size_t finitePoints(const Cloud& c)
 {
   return std::count_if(c.begin(), c.end(), [](const pcl::PointXYZ& p) { return std::isfinite(p.z); });
 }
+std::vector<std::string> realFiles(const std::string& data)
+{
+  std::vector<std::string> files;
+  for (int id : { 0, 10, 31, 43, 47 })
+    files.push_back(data + "/tabletop/mosd/test" + std::to_string(id) + ".pcd");
+  files.push_back(data + "/tabletop/pcl/table_scene_mug_stereo_textured.pcd");
+  files.push_back(data + "/tabletop/pcl/milk_cartoon_all_small_clorox.pcd");
+  return files;
+}
+
 /// The real clouds (mOSD and PCL scenes) under the datasets' up direction; their median times.
 std::vector<double> realClouds(const std::string& data, int runs)
 {
   // The datasets are optical frames of cameras looking ~45 deg down (see evaluate_mosd).
   Params real;
   real.up = Eigen::Vector3f(0.f, -1.f, -1.f);
-  std::vector<std::string> files;
-  for (int id : { 0, 10, 31, 43, 47 })
-    files.push_back(data + "/tabletop/mosd/test" + std::to_string(id) + ".pcd");
-  files.push_back(data + "/tabletop/pcl/table_scene_mug_stereo_textured.pcd");
-  files.push_back(data + "/tabletop/pcl/milk_cartoon_all_small_clorox.pcd");
+  const std::vector<std::string> files = realFiles(data);
   std::vector<double> medians;
   for (const auto& f : files)
   {
@@ -154,12 +163,70 @@ double median(std::vector<double> v)
   std::sort(v.begin(), v.end());
   return v.empty() ? 0.0 : v[v.size() / 2];
 }
+
+template <typename F>
+double medianMs(int runs, F&& f)
+{
+  std::vector<double> ms;
+  f();
+  for (int i = 0; i < runs; ++i)
+  {
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  return median(ms);
+}
+
+/// One cloud's finite points through steps::voxelise (centroids and each point's voxel) and pcl::VoxelGrid
+/// (centroids only: the voxel of each point it gives only with a leaf layout over the whole bounding box).
+void compareVoxels(const std::string& name, const Cloud::Ptr& cloud, float leaf, int runs)
+{
+  Result r;
+  std::vector<int> valid;
+  if (!object_size::steps::cropToWorkspace(*cloud, Params(), valid, r))
+    return;
+  object_size::steps::Voxels ours;
+  const double ours_ms = medianMs(runs, [&] { object_size::steps::voxelise(*cloud, valid, leaf, ours); });
+  pcl::VoxelGrid<pcl::PointXYZ> grid;
+  grid.setInputCloud(cloud);
+  grid.setIndices(pcl::IndicesPtr(new std::vector<int>(valid)));
+  grid.setLeafSize(leaf, leaf, leaf);
+  Cloud theirs;
+  const double pcl_ms = medianMs(runs, [&] { grid.filter(theirs); });
+  std::printf("%-40s %6.3f %8zu %10.1f %10zu %10.1f %10zu\n", name.c_str(), leaf, valid.size(), ours_ms,
+              ours.centroids.size(), pcl_ms, theirs.size());
+}
+
+/// Our voxel grid against pcl::VoxelGrid at the default 5 mm leaf, and at 1 mm (the smallest voxel_leaf allowed).
+void voxels(const std::string& data, int runs)
+{
+  std::printf("\nVoxel grid: steps::voxelise (centroids + each point's voxel) vs pcl::VoxelGrid (centroids only)\n");
+  std::printf("%-40s %6s %8s %10s %10s %10s %10s\n", "cloud", "leaf", "points", "ours ms", "voxels", "pcl ms",
+              "voxels");
+  for (const auto& f : realFiles(data))
+  {
+    Cloud::Ptr cloud(new Cloud);
+    if (pcl::io::loadPCDFile(f, *cloud) < 0)
+      continue;
+    for (float leaf : { 0.005f, 0.001f })
+      compareVoxels(f.substr(f.rfind('/') + 1), cloud, leaf, runs);
+  }
+  Params p;
+  const Cloud::Ptr cloud = syntheticScene(640, 576, p, 1);
+  for (float leaf : { 0.005f, 0.001f })
+    compareVoxels("synthetic 640x576 seed 1", cloud, leaf, runs);
+  std::printf(
+      "(pcl::VoxelGrid returns the cloud unchanged, with a warning, when the voxels of the bounding box "
+      "overflow an int)\n");
+}
 }  // namespace
 
 int main(int argc, char** argv)
 {
   std::string data = OBJECT_SIZE_DATA_DIR;
   int runs = 20;
+  bool voxel_table = false;
   for (int i = 1; i < argc; ++i)
   {
     const std::string a = argv[i];
@@ -167,11 +234,18 @@ int main(int argc, char** argv)
       data = argv[++i];
     else if (a == "--runs" && i + 1 < argc)
       runs = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--voxels")
+      voxel_table = true;
     else
     {
-      std::fprintf(stderr, "usage: %s [--data DIR] [--runs N]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--data DIR] [--runs N] [--voxels]\n", argv[0]);
       return 2;
     }
+  }
+  if (voxel_table)
+  {
+    voxels(data, runs);
+    return 0;
   }
   std::printf("estimate() wall time, %d runs per cloud (run under taskset -c 0 for one core)\n\n", runs);
   std::printf("%-40s %8s %8s %8s %8s  %s\n", "cloud", "points", "finite", "median", "p90", "status");
