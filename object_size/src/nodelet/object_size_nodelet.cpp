@@ -91,18 +91,9 @@ private:
     pnh.param("smooth_neighbours", p.smooth_neighbours, p.smooth_neighbours);
     pnh.param("edge_margin", p.edge_margin, p.edge_margin);
 
+    // The reconfigurable ones, by cfg/ObjectSize.cfg's names and defaults (one table); Params::validate() judges them.
     ObjectSizeConfig defaults = ObjectSizeConfig::__getDefault__();
-    pnh.param("method", defaults.method, defaults.method);
-    pnh.param("voxel_leaf", defaults.voxel_leaf, defaults.voxel_leaf);
-    pnh.param("plane_distance", defaults.plane_distance, defaults.plane_distance);
-    pnh.param("max_tilt_deg", defaults.max_tilt_deg, defaults.max_tilt_deg);
-    pnh.param("min_height", defaults.min_height, defaults.min_height);
-    pnh.param("max_height", defaults.max_height, defaults.max_height);
-    pnh.param("cluster_tolerance", defaults.cluster_tolerance, defaults.cluster_tolerance);
-    pnh.param("min_cluster_size", defaults.min_cluster_size, defaults.min_cluster_size);
-    pnh.param("max_cluster_size", defaults.max_cluster_size, defaults.max_cluster_size);
-    pnh.param("extent_low", defaults.extent_low, defaults.extent_low);
-    pnh.param("extent_high", defaults.extent_high, defaults.extent_high);
+    defaults.__fromServer__(pnh);
     base_params_ = p;
     Params full;
     if (!toParams(defaults, full, error))
