@@ -148,7 +148,7 @@ TEST(Voxelise, CentroidsAndEachPointsVoxel)
 TEST(FindTable, TheHigherPlaneAboveTheFloorIsTheTable)
 {
   Cloud::Ptr cloud(new Cloud);
-  addPatch(*cloud, -1.f, 1.f, -1.f, 1.f, 0.f, 0.02f);      // floor, 10201 points
+  addPatch(*cloud, -1.f, 1.f, -1.f, 1.f, 0.f, 0.02f);       // floor, 10201 points
   addPatch(*cloud, -0.4f, 0.4f, -0.3f, 0.3f, 0.7f, 0.02f);  // table, 1271 points (12% of the floor)
   Params p = zUp();
   p.higher_plane_ratio = 0.1f;
@@ -171,7 +171,7 @@ TEST(FindTable, TheHigherPlaneAboveTheFloorIsTheTable)
 TEST(FindTable, AWallIsSkippedAndAWallAloneIsNamed)
 {
   Cloud::Ptr cloud(new Cloud);
-  addWall(*cloud, 0.5f, -1.f, 1.f, 0.f, 1.f, 0.02f);         // 5151 points, 90 deg from up
+  addWall(*cloud, 0.5f, -1.f, 1.f, 0.f, 1.f, 0.02f);        // 5151 points, 90 deg from up
   addPatch(*cloud, -0.4f, 0.4f, -0.3f, 0.3f, 0.2f, 0.02f);  // 1271 points
   Params p = zUp();
   p.min_plane_fraction = 0.f;
@@ -275,7 +275,7 @@ TEST(ObjectClusters, ClustersReachingMaxHeightAreBackground)
   p.min_cluster_size = 10;
   const steps::TableFrame frame(kFloor, table, allIndices(table), p);
   Cloud::Ptr centroids(new Cloud(table));
-  addBlock(*centroids, Eigen::Vector3f(0.f, 0.f, 0.02f), Eigen::Vector3f(0.1f, 0.04f, 0.06f), 0.01f);  // object
+  addBlock(*centroids, Eigen::Vector3f(0.f, 0.f, 0.02f), Eigen::Vector3f(0.1f, 0.04f, 0.06f), 0.01f);     // object
   addBlock(*centroids, Eigen::Vector3f(-0.3f, 0.f, 0.02f), Eigen::Vector3f(-0.28f, 0.02f, 0.3f), 0.01f);  // post
   Result r;
   Cloud::Ptr cand(new Cloud);

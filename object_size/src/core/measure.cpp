@@ -1,6 +1,7 @@
 /**
  * @file measure.cpp
- * @brief Steps 6 to 11 of ObjectSizeEstimator (steps.h): outliers, smoothing, axes, extents, the outline correction, the cut-off flag.
+ * @brief Steps 6 to 11 of ObjectSizeEstimator (steps.h): outliers, smoothing, axes, extents, the outline correction,
+ * the cut-off flag.
  */
 #include <algorithm>
 #include <cmath>

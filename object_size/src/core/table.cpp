@@ -1,6 +1,7 @@
 /**
  * @file table.cpp
- * @brief Steps 1 to 5 of ObjectSizeEstimator (steps.h): crop, voxels, the RANSAC table, its outline, the object clusters.
+ * @brief Steps 1 to 5 of ObjectSizeEstimator (steps.h): crop, voxels, the RANSAC table, its outline, the object
+ * clusters.
  */
 #include <algorithm>
 #include <cmath>
@@ -74,6 +75,24 @@ float orientUp(Eigen::Vector4f& c, const Cloud& cloud, const Params& params)
   if (c.head<3>().dot(params.up) < 0.f)
     c = -c;
   return std::acos(std::clamp(c.head<3>().dot(params.up), -1.f, 1.f));
+}
+/// Why findTable() found no table: only walls (PLANE_NOT_HORIZONTAL), or no plane large enough (NO_PLANE).
+void noTable(int walls, float wall_tilt, size_t min_inliers, size_t num_voxels, size_t best_rejected_size,
+             const Params& params, Result& r)
+{
+  if (walls > 0)
+  {
+    r.status = Status::kPlaneNotHorizontal;
+    r.message = format(
+        "PLANE_NOT_HORIZONTAL: %d plane(s) found, the least tilted %.1f deg from up (max_tilt %.1f deg); a wall? "
+        "check up/max_tilt",
+        walls, wall_tilt * 180.0 / M_PI, params.max_tilt * 180.0 / M_PI);
+    return;
+  }
+  r.status = Status::kNoPlane;
+  r.message = format(
+      "NO_PLANE: no plane with %zu inliers (min_plane_points %d, min_plane_fraction %.2f of %zu points); best %zu",
+      min_inliers, params.min_plane_points, params.min_plane_fraction, num_voxels, best_rejected_size);
 }
 }  // namespace
 
@@ -225,20 +244,7 @@ bool findTable(const Cloud& cloud, const Cloud::Ptr& centroids, const Params& pa
   }
   if (plane_inliers.empty())
   {
-    if (walls > 0)
-    {
-      r.status = Status::kPlaneNotHorizontal;
-      r.message = format(
-          "PLANE_NOT_HORIZONTAL: %d plane(s) found, the least tilted %.1f deg from up (max_tilt %.1f "
-          "deg); a wall? check up/max_tilt",
-          walls, wall_tilt * 180.0 / M_PI, params.max_tilt * 180.0 / M_PI);
-      return false;
-    }
-    r.status = Status::kNoPlane;
-    r.message = format(
-        "NO_PLANE: no plane with %zu inliers (min_plane_points %d, min_plane_fraction %.2f of %zu "
-        "points); best %zu",
-        min_inliers, params.min_plane_points, params.min_plane_fraction, num_voxels, best_rejected_size);
+    noTable(walls, wall_tilt, min_inliers, num_voxels, best_rejected_size, params, r);
     return false;
   }
   r.has_plane = true;
@@ -376,8 +382,7 @@ bool objectClusters(const Cloud::ConstPtr& centroids, const TableFrame& table, c
                        params.min_height, params.max_height, params.within_table ? " over it" : "");
     return false;
   }
-  Clusters found =
-      euclideanClusters(cand, params.cluster_tolerance, params.min_cluster_size, params.max_cluster_size);
+  Clusters found = euclideanClusters(cand, params.cluster_tolerance, params.min_cluster_size, params.max_cluster_size);
   int tall = 0;
   for (auto& c : found.clusters)
   {
@@ -393,16 +398,15 @@ bool objectClusters(const Cloud::ConstPtr& centroids, const TableFrame& table, c
   if (!clusters.empty())
     return true;
   r.status = Status::kNoObject;
-  r.message = tall > 0
-                  ? format(
-                        "NO_OBJECT: the %d cluster(s) above the table reach max_height %.3f m (background, not "
-                        "an object on the table)",
-                        tall, params.max_height)
-                  : format(
-                        "NO_OBJECT: %zu points above the table form %d cluster(s) smaller than "
-                        "min_cluster_size %d and %d larger than max_cluster_size %d (largest rejected %d)",
-                        cand->size(), found.too_small, params.min_cluster_size, found.too_large,
-                        params.max_cluster_size, found.largest_rejected);
+  r.message = tall > 0 ? format(
+                             "NO_OBJECT: the %d cluster(s) above the table reach max_height %.3f m (background, not "
+                             "an object on the table)",
+                             tall, params.max_height)
+                       : format(
+                             "NO_OBJECT: %zu points above the table form %d cluster(s) smaller than "
+                             "min_cluster_size %d and %d larger than max_cluster_size %d (largest rejected %d)",
+                             cand->size(), found.too_small, params.min_cluster_size, found.too_large,
+                             params.max_cluster_size, found.largest_rejected);
   return false;
 }
 
