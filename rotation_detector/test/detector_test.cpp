@@ -462,3 +462,64 @@ TEST(Detector, ResetAfterAContactLostInAStreamGapStartsFresh)
   EXPECT_EQ(used.last().state, State::kRotating);
   EXPECT_TRUE(used.last().unstable);
 }
+
+TEST(Detector, AContactBeingLostIsNotARotation)
+{
+  // Stable, turning 1 deg; then the contact shrinks to a sixteenth of its area (release, lift-off) while what is
+  // left of it twists by 20 deg, and is gone.
+  Gel gel;
+  RotationDetector d;
+  const auto r = grasp(d, gel, 30,
+                       [&gel](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         const double shrink = k <= 12 ? 1.0 : std::max(0.25, 1.0 - 0.1 * (k - 12));
+                         gel.setContact(0.5 - 0.3 * shrink, 0.5 - 0.2 * shrink, 0.6 * shrink, 0.4 * shrink);
+                         a = (k <= 12 ? 1.0 : 1.0 + 19.0 * (1.0 - shrink) / 0.75) * kDeg;
+                         s = {};
+                         sp = 0;
+                       });
+  const size_t stable = 24;
+  ASSERT_EQ(r[stable + 12].state, State::kRotating);
+  EXPECT_NEAR(r[stable + 12].angle, 1.0 * kDeg, 0.3 * kDeg);
+  int losing = -1;
+  for (size_t i = stable + 13; i < r.size(); ++i)
+  {
+    EXPECT_FALSE(r[i].unstable) << "frame " << i << " " << toString(r[i].state) << " " << r[i].angle / kDeg;
+    if (losing < 0 && r[i].state == State::kLosingContact)
+      losing = static_cast<int>(i);
+    // Held at the last measured frame's angle (under the threshold), whatever the leaving contact shows.
+    if (losing >= 0)
+      EXPECT_EQ(r[i].angle, r[losing - 1].angle) << "frame " << i;
+  }
+  ASSERT_GE(losing, 0);
+  EXPECT_LT(std::abs(r[losing - 1].angle), 5.0 * kDeg);
+  EXPECT_EQ(r.back().state, State::kLosingContact);
+  // The contact gone: NO_CONTACT, nothing latched.
+  for (int i = 0; i < 5; ++i)
+    d.process(gel.frame(false, 0, {}, 0, 100 + i), (100 + i) / 25.0);
+  EXPECT_EQ(d.last().state, State::kNoContact);
+  EXPECT_FALSE(d.last().unstable);
+}
+
+TEST(Detector, AContactThatComesBackIsMeasuredAgain)
+{
+  Gel gel;
+  RotationDetector d;
+  // A dip to a third of the area for three frames, then the whole contact again, turning on to 8 deg.
+  const auto r = grasp(d, gel, 24,
+                       [&gel](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         const double shrink = k >= 6 && k < 9 ? 0.55 : 1.0;
+                         gel.setContact(0.5 - 0.3 * shrink, 0.5 - 0.2 * shrink, 0.6 * shrink, 0.4 * shrink);
+                         a = (k < 9 ? 0.2 * k : 1.6 + 0.4 * (k - 8)) * kDeg;
+                         s = {};
+                         sp = 0;
+                       });
+  bool losing = false;
+  for (const auto& x : r)
+    losing = losing || x.state == State::kLosingContact;
+  EXPECT_TRUE(losing);
+  EXPECT_EQ(r.back().state, State::kRotating);
+  EXPECT_NEAR(r.back().angle, 8.0 * kDeg, 0.4 * kDeg);
+  EXPECT_TRUE(r.back().unstable);
+}

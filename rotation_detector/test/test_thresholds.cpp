@@ -37,6 +37,8 @@ TEST(Thresholds, DefaultsAreTheCoresDefaults)
   EXPECT_DOUBLE_EQ(from_table.min_imprint_quality, core.min_imprint_quality);
   EXPECT_DOUBLE_EQ(from_table.stick_depth, core.stick_depth);
   EXPECT_DOUBLE_EQ(from_table.outlier, core.outlier);
+  EXPECT_DOUBLE_EQ(from_table.loss_area_fraction, core.loss_area_fraction);
+  EXPECT_DOUBLE_EQ(from_table.loss_area_rate, core.loss_area_rate);
 }
 
 TEST(Thresholds, SetByNameInDegreesAndIntegers)

@@ -5,6 +5,7 @@ uint8 CONTACT=1                  # touching, not yet stable
 uint8 STABLE=2                   # stable contact, no rotation onset
 uint8 ROTATING=3                 # rotation onset detected; angle is being measured
 uint8 TRANSLATING=4              # translational slip
+uint8 LOSING_CONTACT=5           # the contact area collapses (release, lift-off, sliding out): angle held, unstable not raised
 uint8 state
 bool unstable                    # ROTATING and |angle| >= rotation_threshold; latched until reset
 float64 angle                    # rad, signed (positive = about +z of the sensor optical frame), since stable contact

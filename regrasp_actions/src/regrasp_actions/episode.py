@@ -67,7 +67,7 @@ from tactile_regrasp_common import transforms
 PHASES = ('APPROACH', 'DESCEND', 'CLOSE', 'SETTLE', 'LIFT', 'HOLD', 'PLACE', 'RELEASE', 'RETREAT')
 
 # tactile_regrasp_msgs/RotationState.state
-NO_CONTACT, CONTACT, STABLE, ROTATING, TRANSLATING = range(5)
+NO_CONTACT, CONTACT, STABLE, ROTATING, TRANSLATING, LOSING_CONTACT = range(6)
 
 SUCCEEDED, ABORTED, PREEMPTED = 'succeeded', 'aborted', 'preempted'
 

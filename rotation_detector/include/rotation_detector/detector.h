@@ -26,6 +26,12 @@ enum class State : uint8_t
   kStable = 2,
   kRotating = 3,
   kTranslating = 4,
+  /// The contact is being lost (release, lift-off, the object sliding out): its area fell under loss_area_fraction
+  /// of its largest since stable contact, or changed by more than loss_area_rate in a frame. The measurement is held
+  /// at its last value and `unstable` is not raised from it; back to measuring when the area is back (1.2 x
+  /// loss_area_fraction to 1 / (1 - loss_area_rate) of the peak, no jump), to kContact (a new contact) when it came
+  /// back after the contact was gone, or is steady above 1 / (1 - loss_area_rate) of the peak.
+  kLosingContact = 5,
 };
 
 /// What produced the angle; same values as RotationState.METHOD_*.
@@ -86,6 +92,12 @@ struct DetectorConfig
   double min_imprint_quality = 0.5;                 ///< correlation of the imprint with the stable one to use it
   double stick_depth = 1.0;  ///< spacings inside the contact's rim from which a marker counts fully (rim lags)
   double outlier = 0.12;     ///< share of the spacing beyond which a marker is down-weighted
+  // A contact being lost (release, lift-off, the object sliding out) is not measured: kLosingContact.
+  /// Contact area under this share of its largest since stable contact, [0, 0.8]; 0 = off.
+  double loss_area_fraction = 0.5;
+  /// Contact area changing by more than this share in one frame (down to 1 - it, or up to 1 / (1 - it): the imprint
+  /// is no longer the object's), [0, 0.9]; 0 = off.
+  double loss_area_rate = 0.2;
   MarkerDetectorConfig markers;
 
   /// Empty when usable, else a sentence naming the bad field and its range.
@@ -200,6 +212,9 @@ private:
   /// NO_CONTACT -> CONTACT -> STABLE, and back to NO_CONTACT on release.
   void advanceContact(Result& r, bool touching, const cv::Mat& bgr, double stamp);
   void releaseIfLetGo(Result& r, bool touching);
+  /// Measuring <-> kLosingContact on the contact area (against its largest since stable contact, and the last
+  /// frame's); true while the contact is being lost or begins anew (nothing is measured then).
+  bool contactCollapsing(Result& r, bool touching, double stamp);
   /// Mean frame-to-frame motion (px) of the markers inside the contact.
   double contactMotion() const;
   void enterStable(double stamp);
@@ -251,6 +266,10 @@ private:
   /// Box size (px, odd) the contact map is smoothed over.
   int mapKernel() const;
   double stable_area_ = 0.0;
+  double peak_area_ = 0.0;               // largest contact area since stable contact
+  double previous_area_ = 0.0;           // the last measured frame's
+  bool contact_gone_ = false;            // the contact vanished while it was being lost
+  State resume_state_ = State::kStable;  // the measuring state a kLosingContact returns to
   cv::Point2d stable_centroid_;
 
   Result last_;

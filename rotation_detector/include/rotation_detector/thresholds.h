@@ -137,6 +137,8 @@ inline bool toCore(const ThresholdsConfig& c, DetectorConfig& out, std::string& 
   out.min_imprint_quality = c.min_imprint_quality;
   out.stick_depth = c.stick_depth;
   out.outlier = c.outlier;
+  out.loss_area_fraction = c.loss_area_fraction;
+  out.loss_area_rate = c.loss_area_rate;
   error = out.validate();
   return error.empty();
 }

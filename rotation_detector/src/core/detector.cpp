@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -26,6 +27,8 @@ const char* toString(State state)
       return "ROTATING";
     case State::kTranslating:
       return "TRANSLATING";
+    case State::kLosingContact:
+      return "LOSING_CONTACT";
   }
   return "?";
 }
@@ -111,6 +114,10 @@ std::string DetectorConfig::validate() const
     e << "min_contact_markers must be >= 2";
   else if (!(outlier > 0))
     e << "outlier must be > 0";
+  else if (!(loss_area_fraction >= 0 && loss_area_fraction <= 0.8))
+    e << "loss_area_fraction must be in [0, 0.8] (0 = off)";
+  else if (!(loss_area_rate >= 0 && loss_area_rate <= 0.9))
+    e << "loss_area_rate must be in [0, 0.9] (0 = off)";
   return e.str();
 }
 
@@ -186,7 +193,9 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
   const bool touching = r.contact_area >= min_area;
   advanceContact(r, touching, bgr, stamp);
   releaseIfLetGo(r, touching);
-  if (r.state == State::kStable || r.state == State::kRotating || r.state == State::kTranslating)
+  if ((r.state == State::kStable || r.state == State::kRotating || r.state == State::kTranslating ||
+       r.state == State::kLosingContact) &&
+      !contactCollapsing(r, touching, stamp))
   {
     measure(r, stamp);
   }
@@ -449,6 +458,58 @@ ReferenceError RotationDetector::checkReference(const GridStats& g, double chang
   return ReferenceError::kNone;
 }
 
+bool RotationDetector::contactCollapsing(Result& r, bool touching, double stamp)
+{
+  const double area = r.contact_area;
+  const double share = peak_area_ > 0 ? area / peak_area_ : 1.0;
+  const double step = previous_area_ > 0 ? area / previous_area_ : 1.0;
+  previous_area_ = area;
+  const double rate = config_.loss_area_rate;
+  const bool jump = rate > 0 && (step < 1.0 - rate || step > 1.0 / (1.0 - rate));
+  if (r.state != State::kLosingContact)
+  {
+    if (!jump && !(share < config_.loss_area_fraction))
+    {
+      peak_area_ = std::max(peak_area_, area);
+      return false;
+    }
+    // What the markers and the imprint show while the contact leaves is the object leaving, not it turning: the
+    // last measurement stands (r is the last frame's) and nothing is taken from this frame.
+    resume_state_ = r.state;
+    r.state = State::kLosingContact;
+    contact_gone_ = !touching;
+    return true;
+  }
+  contact_gone_ = contact_gone_ || !touching;
+  const double grown = rate > 0 ? 1.0 / (1.0 - rate) : std::numeric_limits<double>::infinity();
+  if ((contact_gone_ && touching) || (!jump && share > grown))
+  {
+    // Touching again after the contact was gone, or a steady contact far larger than the one that was measured (the
+    // object pressed in anew): a new contact, which settles before it is measured.
+    const bool unstable = r.unstable;
+    r = Result();
+    r.referenced = true;
+    r.unstable = unstable;
+    r.frame = last_.frame + 1;
+    r.markers_tracked = tracker_.found();
+    r.contact_area = area;
+    r.state = State::kContact;
+    r.contact_stamp = stamp;
+    contact_frame_count_ = 0;
+    last_motion_ = -1.0;
+    onset_run_ = 0;
+    return true;
+  }
+  const bool like_before = share >= 1.2 * config_.loss_area_fraction && share <= grown;
+  if (!contact_gone_ && !jump && like_before)
+  {
+    // The contact is back as it was (a dip): measuring resumes where it was.
+    r.state = resume_state_;
+    return false;
+  }
+  return true;
+}
+
 void RotationDetector::enterStable(double stamp)
 {
   (void)stamp;
@@ -475,6 +536,7 @@ void RotationDetector::enterStable(double stamp)
   const Orientation region = regionOrientation(contact_.mask());
   stable_centroid_ = region.centroid;
   stable_area_ = region.area;
+  peak_area_ = previous_area_ = contact_.area();
   // Markers count as inside when they sit a quarter spacing or more inside the contact: a thin edge (a pen,
   // a wrench) has markers along its rim only, which barely follow it.
   int deep = 0;
