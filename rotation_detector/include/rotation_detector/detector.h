@@ -212,6 +212,8 @@ private:
   /// NO_CONTACT -> CONTACT -> STABLE, and back to NO_CONTACT on release.
   void advanceContact(Result& r, bool touching, const cv::Mat& bgr, double stamp);
   void releaseIfLetGo(Result& r, bool touching);
+  /// The result of a frame whose contact has ended: nothing measured, the `unstable` latch of @p r kept.
+  Result endedContact(const Result& r) const;
   /// Measuring <-> kLosingContact on the contact area (against its largest since stable contact, and the last
   /// frame's); true while the contact is being lost or begins anew (nothing is measured then).
   bool contactCollapsing(Result& r, bool touching, double stamp);

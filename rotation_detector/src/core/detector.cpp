@@ -328,16 +328,21 @@ void RotationDetector::releaseIfLetGo(Result& r, bool touching)
   if (release_run_ >= config_.release_frames)
   {
     // Let go: back to waiting for contact; `unstable` stays latched until reset().
-    const bool unstable = r.unstable;
-    r = Result();
-    r.referenced = true;
-    r.unstable = unstable;
-    r.frame = last_.frame + 1;
-    r.markers_tracked = tracker_.found();
+    r = endedContact(r);
     contact_run_ = onset_run_ = 0;
     stable_positions_.clear();
     contact_ids_.clear();
   }
+}
+
+Result RotationDetector::endedContact(const Result& r) const
+{
+  Result out;
+  out.referenced = true;
+  out.unstable = r.unstable;
+  out.frame = last_.frame + 1;
+  out.markers_tracked = tracker_.found();
+  return out;
 }
 
 void RotationDetector::takeReference(double stamp)
@@ -486,12 +491,7 @@ bool RotationDetector::contactCollapsing(Result& r, bool touching, double stamp)
   {
     // Touching again after the contact was gone, or a steady contact far larger than the one that was measured (the
     // object pressed in anew): a new contact, which settles before it is measured.
-    const bool unstable = r.unstable;
-    r = Result();
-    r.referenced = true;
-    r.unstable = unstable;
-    r.frame = last_.frame + 1;
-    r.markers_tracked = tracker_.found();
+    r = endedContact(r);
     r.contact_area = area;
     r.state = State::kContact;
     r.contact_stamp = stamp;
