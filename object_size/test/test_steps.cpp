@@ -55,6 +55,18 @@ void addBlock(Cloud& cloud, const Eigen::Vector3f& lo, const Eigen::Vector3f& hi
         cloud.push_back(point(x, y, z));
 }
 
+/// An organised cols x rows image of a horizontal patch at height z, pixels step apart.
+Cloud organisedPatch(int cols, int rows, float step, float z)
+{
+  Cloud cloud;
+  for (int row = 0; row < rows; ++row)
+    for (int col = 0; col < cols; ++col)
+      cloud.push_back(point(step * col, step * row, z));
+  cloud.width = static_cast<uint32_t>(cols);
+  cloud.height = static_cast<uint32_t>(rows);
+  return cloud;
+}
+
 std::vector<int> allIndices(const Cloud& cloud)
 {
   std::vector<int> all(cloud.size());
@@ -470,14 +482,7 @@ TEST(MeasurePoints, ABlockOnTheFloor)
 TEST(CorrectOutline, AddsTheLostPixelsFootprints)
 {
   // An organised 20 x 10 image of a flat top, pixels 2 mm apart, all of them the object.
-  Cloud cloud;
-  cloud.width = 20;
-  cloud.height = 10;
-  for (int row = 0; row < 10; ++row)
-    for (int col = 0; col < 20; ++col)
-      cloud.push_back(point(0.002f * col, 0.002f * row, 0.05f));
-  cloud.width = 20;
-  cloud.height = 10;
+  const Cloud cloud = organisedPatch(20, 10, 0.002f, 0.05f);
   Params p;
   p.edge_pixels = 1.5f;
   Result r;
@@ -504,14 +509,7 @@ TEST(CorrectOutline, AddsTheLostPixelsFootprints)
 
 TEST(FlagCutOff, WorkspaceFaceAndImageBorder)
 {
-  Cloud cloud;
-  cloud.width = 10;
-  cloud.height = 10;
-  for (int row = 0; row < 10; ++row)
-    for (int col = 0; col < 10; ++col)
-      cloud.push_back(point(0.01f * col, 0.01f * row, 0.5f));
-  cloud.width = 10;
-  cloud.height = 10;
+  const Cloud cloud = organisedPatch(10, 10, 0.01f, 0.5f);
   Params p;
   p.image_border = 2;
   Result inside;
