@@ -473,7 +473,7 @@ TEST(Detector, AContactBeingLostIsNotARotation)
                        [&gel](int k, double& a, cv::Point2d& s, double& sp)
                        {
                          const double shrink = k <= 12 ? 1.0 : std::max(0.25, 1.0 - 0.1 * (k - 12));
-                         gel.setContact(0.5 - 0.3 * shrink, 0.5 - 0.2 * shrink, 0.6 * shrink, 0.4 * shrink);
+                         gel.scaleContact(shrink);
                          a = (k <= 12 ? 1.0 : 1.0 + 19.0 * (1.0 - shrink) / 0.75) * kDeg;
                          s = {};
                          sp = 0;
@@ -510,7 +510,7 @@ TEST(Detector, AContactThatComesBackIsMeasuredAgain)
                        [&gel](int k, double& a, cv::Point2d& s, double& sp)
                        {
                          const double shrink = k >= 6 && k < 9 ? 0.55 : 1.0;
-                         gel.setContact(0.5 - 0.3 * shrink, 0.5 - 0.2 * shrink, 0.6 * shrink, 0.4 * shrink);
+                         gel.scaleContact(shrink);
                          a = (k < 9 ? 0.2 * k : 1.6 + 0.4 * (k - 8)) * kDeg;
                          s = {};
                          sp = 0;

@@ -34,6 +34,8 @@ public:
 
   /// The contact as shares of the image (x, y, width, height).
   void setContact(double x, double y, double w, double h) { contact_ = cv::Rect2d(w_ * x, h_ * y, w_ * w, h_ * h); }
+  /// The default contact (0.6 x 0.4 of the image, centred) scaled by @p scale about its centre.
+  void scaleContact(double scale) { setContact(0.5 - 0.3 * scale, 0.5 - 0.2 * scale, 0.6 * scale, 0.4 * scale); }
   double dot_share = 1.0;
 
   cv::Mat frame(bool touching, double angle = 0.0, cv::Point2d shift = {}, double spread = 0.0, unsigned seed = 0)

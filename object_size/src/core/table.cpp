@@ -8,6 +8,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <numeric>
 
 #include <pcl/pcl_config.h>
 
@@ -76,6 +77,7 @@ float orientUp(Eigen::Vector4f& c, const Cloud& cloud, const Params& params)
     c = -c;
   return std::acos(std::clamp(c.head<3>().dot(params.up), -1.f, 1.f));
 }
+
 /// Why findTable() found no table: only walls (PLANE_NOT_HORIZONTAL), or no plane large enough (NO_PLANE).
 void noTable(int walls, float wall_tilt, size_t min_inliers, size_t num_voxels, size_t best_rejected_size,
              const Params& params, Result& r)
@@ -191,8 +193,7 @@ bool findTable(const Cloud& cloud, const Cloud::Ptr& centroids, const Params& pa
 {
   const size_t num_voxels = centroids->size();
   std::vector<int> remaining(num_voxels);
-  for (size_t i = 0; i < num_voxels; ++i)
-    remaining[i] = static_cast<int>(i);
+  std::iota(remaining.begin(), remaining.end(), 0);
   const size_t min_inliers = std::max<size_t>(size_t(params.min_plane_points),
                                               size_t(std::ceil(params.min_plane_fraction * float(num_voxels))));
   Eigen::Vector4f plane = Eigen::Vector4f::Zero();
@@ -366,12 +367,12 @@ Clusters euclideanClusters(const Cloud::ConstPtr& cloud, float tolerance, int mi
   }
   return out;
 }
+
 bool objectClusters(const Cloud::ConstPtr& centroids, const TableFrame& table, const Params& params, Result& r,
                     Cloud::Ptr& cand, std::vector<int>& cand_voxel, std::vector<std::vector<int>>& clusters)
 {
   std::vector<int> all(centroids->size());
-  for (size_t i = 0; i < all.size(); ++i)
-    all[i] = static_cast<int>(i);
+  std::iota(all.begin(), all.end(), 0);
   cand_voxel = table.candidates(centroids, all);
   for (int i : cand_voxel)
     cand->push_back((*centroids)[i]);

@@ -36,19 +36,26 @@ struct Timing
   Result last;
 };
 
-Timing timeIt(const ObjectSizeEstimator& est, const Cloud::ConstPtr& cloud, int runs)
+/// Wall times (ms, ascending) of @p runs calls of @p f after one warm-up call (page faults, allocator).
+template <typename F>
+std::vector<double> timesMs(int runs, F&& f)
 {
   std::vector<double> ms;
-  Timing t;
-  // One warm-up run (page faults, allocator).
-  t.last = est.estimate(cloud);
+  f();
   for (int i = 0; i < runs; ++i)
   {
     const auto t0 = std::chrono::steady_clock::now();
-    t.last = est.estimate(cloud);
+    f();
     ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   }
   std::sort(ms.begin(), ms.end());
+  return ms;
+}
+
+Timing timeIt(const ObjectSizeEstimator& est, const Cloud::ConstPtr& cloud, int runs)
+{
+  Timing t;
+  const std::vector<double> ms = timesMs(runs, [&] { t.last = est.estimate(cloud); });
   t.median = ms[ms.size() / 2];
   t.p90 = ms[std::min(ms.size() - 1, size_t(std::ceil(0.9 * ms.size())) - 1)];
   return t;
@@ -164,20 +171,6 @@ double median(std::vector<double> v)
   return v.empty() ? 0.0 : v[v.size() / 2];
 }
 
-template <typename F>
-double medianMs(int runs, F&& f)
-{
-  std::vector<double> ms;
-  f();
-  for (int i = 0; i < runs; ++i)
-  {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-  }
-  return median(ms);
-}
-
 /// One cloud's finite points through steps::voxelise (centroids and each point's voxel) and pcl::VoxelGrid
 /// (centroids only: the voxel of each point it gives only with a leaf layout over the whole bounding box).
 void compareVoxels(const std::string& name, const Cloud::Ptr& cloud, float leaf, int runs)
@@ -187,13 +180,13 @@ void compareVoxels(const std::string& name, const Cloud::Ptr& cloud, float leaf,
   if (!object_size::steps::cropToWorkspace(*cloud, Params(), valid, r))
     return;
   object_size::steps::Voxels ours;
-  const double ours_ms = medianMs(runs, [&] { object_size::steps::voxelise(*cloud, valid, leaf, ours); });
+  const double ours_ms = median(timesMs(runs, [&] { object_size::steps::voxelise(*cloud, valid, leaf, ours); }));
   pcl::VoxelGrid<pcl::PointXYZ> grid;
   grid.setInputCloud(cloud);
   grid.setIndices(pcl::IndicesPtr(new std::vector<int>(valid)));
   grid.setLeafSize(leaf, leaf, leaf);
   Cloud theirs;
-  const double pcl_ms = medianMs(runs, [&] { grid.filter(theirs); });
+  const double pcl_ms = median(timesMs(runs, [&] { grid.filter(theirs); }));
   std::printf("%-40s %6.3f %8zu %10.1f %10zu %10.1f %10zu\n", name.c_str(), leaf, valid.size(), ours_ms,
               ours.centroids.size(), pcl_ms, theirs.size());
 }

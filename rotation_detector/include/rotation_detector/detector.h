@@ -267,7 +267,6 @@ private:
   bool use_markers_ = true;  // decided at stable contact: enough markers inside, or the contour method
   /// Box size (px, odd) the contact map is smoothed over.
   int mapKernel() const;
-  double stable_area_ = 0.0;
   double peak_area_ = 0.0;               // largest contact area since stable contact
   double previous_area_ = 0.0;           // the last measured frame's
   bool contact_gone_ = false;            // the contact vanished while it was being lost

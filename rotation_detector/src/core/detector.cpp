@@ -535,8 +535,7 @@ void RotationDetector::enterStable(double stamp)
   }
   const Orientation region = regionOrientation(contact_.mask());
   stable_centroid_ = region.centroid;
-  stable_area_ = region.area;
-  peak_area_ = previous_area_ = contact_.area();
+  peak_area_ = previous_area_ = region.area;  // the mask's pixel count, as contact_.area()
   // Markers count as inside when they sit a quarter spacing or more inside the contact: a thin edge (a pen,
   // a wrench) has markers along its rim only, which barely follow it.
   int deep = 0;
@@ -548,7 +547,7 @@ void RotationDetector::enterStable(double stamp)
   use_markers_ = deep >= config_.min_contact_markers;
   // The imprint's reference: the map over the contact's box (a margin of a few pixels around it).
   imprint_.stop();
-  if (!contact_.mask().empty() && stable_area_ > 0)
+  if (!contact_.mask().empty() && peak_area_ > 0)
   {
     imprint_.start(contact_.mask(), contact_.small(), contact_.scale(), mapKernel());
   }
@@ -583,10 +582,9 @@ void RotationDetector::measure(Result& r, double stamp)
   double angle = 0.0;
   bool rotation_seen = false;
   r.marker_angle = r.marker_sigma = r.imprint_angle = r.imprint_sigma = r.imprint_quality = 0.0;
-  // An imprint that is leaving (the object slides out, the contact shrinks) no longer shows its turn.
-  const bool imprint =
-      r.contact_area >= 0.5 * stable_area_ && imprint_.track(contact_.small(), config_.min_imprint_quality,
-                                                             r.imprint_angle, r.imprint_sigma, r.imprint_quality);
+  // An imprint that is leaving (the object slides out, the contact shrinks) is LOSING_CONTACT, never measured here.
+  const bool imprint = imprint_.track(contact_.small(), config_.min_imprint_quality, r.imprint_angle, r.imprint_sigma,
+                                      r.imprint_quality);
   if (use_markers_ && r.contact_markers >= 2)
   {
     r.method = Method::kMarkers;
