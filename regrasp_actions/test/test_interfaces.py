@@ -102,7 +102,7 @@ class OwnInterfacesTest(unittest.TestCase):
             ('direction_confidence', 'float64'), ('center_of_rotation', 'geometry_msgs/Point'),
             ('translation', 'geometry_msgs/Vector3'), ('method', 'uint8'), ('markers_tracked', 'uint32'),
             ('contact_markers', 'uint32'), ('contact_area', 'float64'), ('contact_stamp', 'time'),
-            ('stable_stamp', 'time'), ('onset_stamp', 'time')])
+            ('stable_stamp', 'time'), ('onset_stamp', 'time'), ('reference_in_contact', 'bool')])
         self.assertEqual((m.NO_CONTACT, m.CONTACT, m.STABLE, m.ROTATING, m.TRANSLATING, m.LOSING_CONTACT),
                          (0, 1, 2, 3, 4, 5))
         self.assertEqual((m.METHOD_NONE, m.METHOD_MARKERS, m.METHOD_CONTOUR), (0, 1, 2))

@@ -50,6 +50,11 @@ TEST(Detector, StatesThroughARotatingGrasp)
   EXPECT_LE(onset, 3);
   EXPECT_GE(first_unstable, 10);
   EXPECT_LE(first_unstable, 11);
+  // A free gel's reference: not taken for a pressed one, never retaken while the contact is on.
+  EXPECT_GT(r.back().reference_texture, 0.0);
+  EXPECT_FALSE(r.back().reference_in_contact);
+  EXPECT_EQ(r.back().reference_retakes, 0);
+  EXPECT_GT(r.back().gel_texture, r.back().reference_texture);
 }
 
 TEST(Detector, CounterClockwiseRotationHasANegativeAngle)
@@ -522,4 +527,74 @@ TEST(Detector, AContactThatComesBackIsMeasuredAgain)
   EXPECT_EQ(r.back().state, State::kRotating);
   EXPECT_NEAR(r.back().angle, 8.0 * kDeg, 0.4 * kDeg);
   EXPECT_TRUE(r.back().unstable);
+}
+
+/// Frames of @p gel from frame @p f on: @p n pressed (turned by @p angle) or free; every result.
+static std::vector<Result> run(RotationDetector& d, Gel& gel, int& f, int n, bool touching, double angle = 0.0)
+{
+  std::vector<Result> out;
+  for (int i = 0; i < n; ++i, ++f)
+    out.push_back(d.process(gel.frame(touching, angle, {}, 0, f), f / 25.0));
+  return out;
+}
+
+TEST(Detector, AReferenceTakenInContactIsRetakenWhenTheGelComesFree)
+{
+  Gel gel;
+  RotationDetector d;
+  int f = 0;
+  // The recording starts pressed: the reference holds the contact, and says so.
+  const auto pressed = run(d, gel, f, 20, true);
+  EXPECT_TRUE(pressed.back().referenced);
+  EXPECT_TRUE(pressed.back().reference_in_contact) << pressed.back().reference_texture;
+  EXPECT_EQ(pressed.back().state, State::kNoContact);  // nothing changes against a pressed reference
+  // The gel comes free: retaken once, never a rotation, NO_CONTACT against the new (free) reference.
+  const auto freed = run(d, gel, f, 30, false);
+  EXPECT_EQ(freed.back().reference_retakes, 1) << freed.back().reference_note;
+  EXPECT_NE(freed.back().reference_note.find("the gel came free"), std::string::npos);
+  EXPECT_TRUE(freed.back().referenced);
+  EXPECT_FALSE(freed.back().reference_in_contact) << freed.back().reference_texture;
+  EXPECT_LT(freed.back().reference_texture, 0.5 * pressed.back().reference_texture);
+  for (const auto& r : freed)
+    EXPECT_NE(r.state, State::kRotating);
+  for (size_t i = 10; i < freed.size(); ++i)
+    EXPECT_EQ(freed[i].state, State::kNoContact) << "free frame " << i;
+  // A grasp after it is measured against the free gel.
+  run(d, gel, f, 20, true);
+  std::vector<Result> turned;
+  for (int k = 1; k <= 20; ++k)
+    turned = run(d, gel, f, 1, true, 0.5 * kDeg * k);
+  EXPECT_EQ(turned.back().state, State::kRotating);
+  EXPECT_NEAR(turned.back().angle, 10.0 * kDeg, 0.3 * kDeg);
+  EXPECT_TRUE(turned.back().unstable);
+  EXPECT_EQ(turned.back().reference_retakes, 1);
+}
+
+TEST(Detector, WithoutTheRetakeAFreedGelReadsAsContact)
+{
+  // What the retake prevents: against the pressed reference, the free gel is a "contact" that never ends.
+  Gel gel;
+  DetectorConfig config;
+  config.free_gel_ratio = 0.0;
+  RotationDetector d(config);
+  int f = 0;
+  run(d, gel, f, 20, true);
+  const auto freed = run(d, gel, f, 30, false);
+  EXPECT_EQ(freed.back().reference_retakes, 0);
+  EXPECT_NE(freed.back().state, State::kNoContact);
+}
+
+TEST(Detector, AResetWhileTouchingRetakesTheReferenceOnceFree)
+{
+  Gel gel;
+  RotationDetector d;
+  int f = 0;
+  run(d, gel, f, 10, false);
+  run(d, gel, f, 20, true);
+  d.reset();  // a new goal while the object is still held
+  run(d, gel, f, 10, true);
+  const auto freed = run(d, gel, f, 30, false);
+  EXPECT_EQ(freed.back().reference_retakes, 1);
+  EXPECT_EQ(freed.back().state, State::kNoContact);
+  EXPECT_FALSE(freed.back().reference_in_contact);
 }

@@ -22,3 +22,5 @@ float64 contact_area             # pixels^2
 time contact_stamp               # when contact began (zero if none)
 time stable_stamp                # when stable contact was reached (zero if not yet)
 time onset_stamp                 # when rotation onset was detected (zero if none)
+bool reference_in_contact        # the reference (the free gel every frame is compared with) looks pressed: taken while
+                                 # something touched (a start or a reset in contact); retaken when the gel comes free

@@ -13,6 +13,15 @@
 
 namespace rotation_detector
 {
+/**
+ * How textured the gel looks in @p gray (CV_8U), the marker dots of @p dots (CV_8U, non-zero on a dot; empty: none)
+ * masked out: the RMS of its detail between ~0.1 and ~0.2 marker spacings (@p spacing, px), a share of its mean
+ * brightness. A free gel is smooth between its dots (the real GelSight Minis: 0.0085-0.0151); a pressed one shows its
+ * imprint's shading (up to 0.071). Brightness and flicker cancel out. It needs no reference: it tells whether the
+ * reference itself holds a contact. Computed on the image halved until the spacing is 10-20 px.
+ */
+double gelTexture(const cv::Mat& gray, const cv::Mat& dots, double spacing);
+
 class ContactMap
 {
 public:

@@ -67,7 +67,14 @@ struct DetectorConfig
   int expected_markers =
       0;  ///< the gel's grid (e.g. 63 for 7x9); a reference outside 0.5..1.5 x it is refused; 0 = any
   int reference_retries = 3;  ///< references in a row unlike the grid learnt before (same size) before it is taken
-  double drift_rate = 0.05;   ///< weight of each contact-free frame in M0 (lighting drift)
+  // A reference taken while something touches (a recording or a reset that starts in contact) is taken, but:
+  /// gelTexture() of the reference above this: reported as holding a contact (Result::reference_in_contact); the
+  /// real GelSight Minis read 0.0085-0.0151 free, up to 0.071 pressed; [0, 1], 0 = never reported.
+  double free_gel_texture = 0.016;
+  /// Frames less textured than this share of the reference, reference_frames in a row: the gel has come free of a
+  /// contact the reference held, the reference is retaken from the next frames; [0, 0.95], 0 = never.
+  double free_gel_ratio = 0.75;
+  double drift_rate = 0.05;  ///< weight of each contact-free frame in M0 (lighting drift)
 
   double contact_threshold = 0.0;   ///< grey levels of |I - M0| for contact; 0 = from the noise (>= 6)
   double contact_min_area = 0.004;  ///< share of the image a contact must cover
@@ -164,6 +171,16 @@ struct Result
   ReferenceError reference_error = ReferenceError::kNone;
   std::string reference_detail;
   int reference_refusals = 0;
+  /// gelTexture() of this frame and of the reference (0 until measured).
+  double gel_texture = 0.0;
+  double reference_texture = 0.0;
+  /// The reference looks pressed (reference_texture over free_gel_texture): a recording or a reset that started in
+  /// contact. Contacts are still measured against it; it is retaken when the gel comes free.
+  bool reference_in_contact = false;
+  /// References retaken since reset() because the gel came free of a contact the reference held; reference_note
+  /// says when and with which figures (empty if none).
+  int reference_retakes = 0;
+  std::string reference_note;
 };
 
 /// The pipeline's state across frames. Not thread-safe (one caller at a time). It never keeps a view of a
@@ -201,8 +218,15 @@ public:
 
 private:
   void takeReference(double stamp);
+  /// Forgets the reference, the markers and the contact (not the refusals, retakes or the `unstable` latch).
+  void forgetReference();
+  /// The reference's fields of @p r (error, refusals, texture, retakes) from the detector's.
+  void fillReference(Result& r) const;
   /// kNone when @p grid (and the averaged frames' @p change) is a plausible reference, else why in @p why.
   ReferenceError checkReference(const GridStats& grid, double change, std::string& why);
+  /// True (and the reference forgotten, to be retaken from the next frames) when the gel has been clearly less
+  /// textured than the reference for reference_frames frames: the reference held a contact that has left.
+  bool retakeIfFreed(Result& r);
   /// Largest mean |gain x frame - mean| over the frames averaged into the reference (grey levels).
   double referenceChange(const cv::Mat& mean_gray) const;
   /// @p image as 8-bit BGR and gray (views of it where it already is); false with r.error for a frame it refuses.
@@ -246,6 +270,10 @@ private:
   ReferenceError reference_error_ = ReferenceError::kNone;
   std::string reference_detail_;
   int reference_refusals_ = 0;
+  double reference_texture_ = 0.0;
+  int free_run_ = 0;  // frames in a row less textured than free_gel_ratio x the reference
+  int reference_retakes_ = 0;
+  std::string reference_note_;
   int grid_changed_run_ = 0;  // references in a row unlike previous_grid_
   GridStats previous_grid_;   // of the last accepted reference, kept across reset()
   cv::Size previous_size_;

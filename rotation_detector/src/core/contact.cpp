@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -9,6 +10,67 @@
 
 namespace rotation_detector
 {
+double gelTexture(const cv::Mat& gray, const cv::Mat& dots, double spacing)
+{
+  // Halved (the area resampling's fast path) while the spacing stays >= 10 px: the resampling is the fine scale.
+  cv::Mat g = gray, d = dots;
+  double scale = 1.0;
+  while (spacing * scale >= 20.0 && g.cols >= 32 && g.rows >= 32)
+  {
+    const cv::Size half(g.cols / 2, g.rows / 2);
+    const cv::Rect even(0, 0, half.width * 2, half.height * 2);
+    cv::resize(g(even), g, half, 0, 0, cv::INTER_AREA);
+    if (!d.empty())
+    {
+      cv::resize(d(even), d, half, 0, 0, cv::INTER_AREA);
+    }
+    scale *= 0.5;
+  }
+  cv::Mat valid;
+  if (dots.empty())
+  {
+    valid = cv::Mat(g.size(), CV_8U, cv::Scalar(255));
+  }
+  else
+  {
+    // Any dot pixel makes a small pixel invalid, and a ring of 0.2 spacings round it (the dots' halos).
+    cv::compare(d, 0, valid, cv::CMP_EQ);
+    const int ring = std::max(1, static_cast<int>(std::lround(0.2 * spacing * scale)));
+    cv::erode(valid, valid, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * ring + 1, 2 * ring + 1)));
+  }
+  // The coarse scale: the mean over the valid pixels (normalised convolution, so that the dots leave no edges) of a
+  // box of 0.44 spacings applied twice (a Gaussian of sigma ~0.18 spacings), O(1) per pixel; value and weight in
+  // the two channels of one image.
+  cv::Mat v, gv, both, coarse;
+  valid.convertTo(v, CV_32F, 1.0 / 255.0);
+  g.convertTo(gv, CV_32F);
+  cv::Mat planes[] = { gv.mul(v), v };
+  cv::merge(planes, 2, both);
+  const int box = std::max(3, static_cast<int>(0.44 * spacing * scale) | 1);
+  cv::blur(both, coarse, cv::Size(box, box), cv::Point(-1, -1), cv::BORDER_REPLICATE);
+  cv::blur(coarse, coarse, cv::Size(box, box), cv::Point(-1, -1), cv::BORDER_REPLICATE);
+  const int border = box / 2;
+  double sum = 0.0;
+  int n = 0;
+  for (int y = border; y < g.rows - border; ++y)
+  {
+    const uint8_t* ok = valid.ptr<uint8_t>(y);
+    const float* f = gv.ptr<float>(y);
+    const cv::Vec2f* c = coarse.ptr<cv::Vec2f>(y);
+    for (int x = border; x < g.cols - border; ++x)
+    {
+      if (ok[x] && c[x][1] > 0.05f)
+      {
+        const double detail = f[x] - c[x][0] / c[x][1];
+        sum += detail * detail;
+        ++n;
+      }
+    }
+  }
+  const double mean = cv::mean(g)[0];
+  return n > 0 && mean > 1.0 ? std::sqrt(sum / n) / mean : 0.0;
+}
+
 double ContactMap::flickerGain(const cv::Mat& bgr, const cv::Mat& reference)
 {
   // Flicker: a global gain between the frame and the reference, from a sparse robust sample.

@@ -92,6 +92,10 @@ std::string DetectorConfig::validate() const
     e << "expected_markers must be in [0, 100000] (0 = any)";
   else if (reference_retries < 1 || reference_retries > 100)
     e << "reference_retries must be in [1, 100]";
+  else if (!(free_gel_texture >= 0 && free_gel_texture <= 1))
+    e << "free_gel_texture must be in [0, 1] (0 = off)";
+  else if (!(free_gel_ratio >= 0 && free_gel_ratio <= 0.95))
+    e << "free_gel_ratio must be in [0, 0.95] (0 = off)";
   else if (!(drift_rate >= 0 && drift_rate <= 1))
     e << "drift_rate must be in [0, 1]";
   else if (contact_threshold < 0 || contact_threshold > 255)
@@ -142,21 +146,67 @@ void RotationDetector::setConfig(const DetectorConfig& config)
 
 void RotationDetector::reset()
 {
+  forgetReference();
+  reference_error_ = ReferenceError::kNone;
+  reference_detail_.clear();
+  reference_refusals_ = reference_retakes_ = 0;
+  reference_note_.clear();
+  last_ = Result();
+}
+
+void RotationDetector::forgetReference()
+{
   reference_count_ = 0;
   reference_sum_.release();
   reference_.release();
   reference_grays_.clear();
-  reference_error_ = ReferenceError::kNone;
-  reference_detail_.clear();
-  reference_refusals_ = 0;
+  reference_texture_ = 0.0;
   markers_.forget();
   tracker_ = MarkerTracker();
-  contact_run_ = release_run_ = contact_frame_count_ = onset_run_ = 0;
+  contact_run_ = release_run_ = contact_frame_count_ = onset_run_ = free_run_ = 0;
   last_motion_ = -1.0;
   stable_positions_.clear();
   contact_ids_.clear();
   contact_.clearMask();
-  last_ = Result();
+}
+
+void RotationDetector::fillReference(Result& r) const
+{
+  r.reference_error = reference_error_;
+  r.reference_detail = reference_detail_;
+  r.reference_refusals = reference_refusals_;
+  r.reference_texture = reference_texture_;
+  r.reference_in_contact = config_.free_gel_texture > 0 && reference_texture_ > config_.free_gel_texture;
+  r.reference_retakes = reference_retakes_;
+  r.reference_note = reference_note_;
+}
+
+bool RotationDetector::retakeIfFreed(Result& r)
+{
+  const bool freer = config_.free_gel_ratio > 0 && r.gel_texture < config_.free_gel_ratio * reference_texture_;
+  free_run_ = freer ? free_run_ + 1 : 0;
+  if (free_run_ < config_.reference_frames)
+  {
+    return false;
+  }
+  // The gel is clearly smoother than the reference, and stays so: what the reference held was a contact (a recording
+  // or a reset that started in contact), now gone. Everything measured against it is void; a clean one is taken.
+  char text[300];
+  std::snprintf(text, sizeof(text),
+                "frame %lld: the gel came free (texture %.4f, under %.2f x the reference's %.4f for %d frames): the "
+                "reference held a contact, retaken",
+                static_cast<long long>(r.frame), r.gel_texture, config_.free_gel_ratio, reference_texture_, free_run_);
+  reference_note_ = text;
+  ++reference_retakes_;
+  const double texture = r.gel_texture;
+  Result out = endedContact(r);
+  out.referenced = false;
+  out.markers_tracked = 0;
+  out.gel_texture = texture;
+  forgetReference();
+  fillReference(out);
+  r = out;
+  return true;
 }
 
 Result RotationDetector::process(const cv::Mat& image, double stamp)
@@ -186,6 +236,12 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
   tracker_.update(blobs, 0.5 * markers_.spacing());
   r.markers_tracked = tracker_.found();
   ++r.frame;
+  r.gel_texture = config_.free_gel_ratio > 0 ? gelTexture(gray, dots_, markers_.spacing()) : 0.0;
+  if (retakeIfFreed(r))
+  {
+    last_ = r;
+    return r;
+  }
   const double min_area = config_.contact_min_area * size_.area();
   contact_.update(bgr, reference_u8_, dots_, reference_dots_, mapKernel(), config_.contact_threshold, min_area,
                   last_.state == State::kNoContact);
@@ -200,6 +256,7 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
     measure(r, stamp);
   }
   r.referenced = true;
+  fillReference(r);
   last_ = r;
   return r;
 }
@@ -256,9 +313,8 @@ Result RotationDetector::addReferenceFrame(const cv::Mat& bgr, const cv::Mat& gr
   }
   Result r;
   r.referenced = !reference_.empty();
-  r.reference_error = reference_error_;
-  r.reference_detail = reference_detail_;
-  r.reference_refusals = reference_refusals_;
+  r.unstable = last_.unstable;  // latched across a retaken reference (reset() clears it)
+  fillReference(r);
   last_ = r;
   r.rereferenced = rereferenced;
   return r;
@@ -381,6 +437,7 @@ void RotationDetector::takeReference(double stamp)
     ++reference_refusals_;
     return;
   }
+  reference_texture_ = gelTexture(gray, reference_dots_, markers_.spacing());
   cv::dilate(reference_dots_, reference_dots_, cv::Mat(), cv::Point(-1, -1), 2);
   tracker_.reset(blobs);
   contact_.resetNoise();

@@ -54,6 +54,8 @@ private:
       pnh.param("expected_markers", config.expected_markers, config.expected_markers);
       pnh.param("reference_max_change", config.reference_max_change, config.reference_max_change);
       pnh.param("reference_max_spread", config.reference_max_spread, config.reference_max_spread);
+      pnh.param("free_gel_texture", config.free_gel_texture, config.free_gel_texture);
+      pnh.param("free_gel_ratio", config.free_gel_ratio, config.free_gel_ratio);
       error = config.validate();
       usable = error.empty();
     }
@@ -190,6 +192,21 @@ private:
       NODELET_INFO("Reference taken on %s after %d refused: %zu markers", subscriber_.getTopic().c_str(),
                    r.reference_refusals, detector_->tracks().size());
     }
+    if (r.reference_retakes > last_.reference_retakes)
+    {
+      NODELET_WARN(
+          "Reference retaken on %s: %s. It was taken while something touched the gel (a start or a reset "
+          "in contact); reset the detector with the gel free to avoid it",
+          subscriber_.getTopic().c_str(), r.reference_note.c_str());
+    }
+    else if (r.referenced && r.reference_in_contact && !(last_.referenced && last_.reference_in_contact))
+    {
+      NODELET_WARN(
+          "The reference on %s looks pressed (texture %.4f, a free gel reads under %.4f, ~free_gel_texture): "
+          "contacts are measured against it until the gel comes free, then it is retaken; reset the detector "
+          "with the gel free",
+          subscriber_.getTopic().c_str(), r.reference_texture, detector_->config().free_gel_texture);
+    }
     if (r.rereferenced)
     {
       ++size_changes_;
@@ -229,6 +246,7 @@ private:
     m->contact_stamp = toTime(r.contact_stamp);
     m->stable_stamp = toTime(r.stable_stamp);
     m->onset_stamp = toTime(r.onset_stamp);
+    m->reference_in_contact = r.reference_in_contact;
     return m;
   }
 
@@ -342,6 +360,13 @@ private:
     {
       stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "taking the reference (keep the gel free)");
     }
+    else if (last_.reference_in_contact)
+    {
+      stat.summaryf(diagnostic_msgs::DiagnosticStatus::WARN,
+                    "the reference looks pressed (texture %.4f over free_gel_texture %.4f): taken while something "
+                    "touched; retaken when the gel comes free",
+                    last_.reference_texture, detector_->config().free_gel_texture);
+    }
     else if (total > 0 && last_.markers_tracked < total / 2)
     {
       stat.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "only %d of %d markers tracked", last_.markers_tracked,
@@ -361,6 +386,10 @@ private:
                               ? std::string("refused: ") + toString(last_.reference_error)
                               : std::string("being taken"));
     stat.add("references refused since the reset", last_.reference_refusals);
+    stat.add("reference texture", last_.reference_texture);
+    stat.add("gel texture", last_.gel_texture);
+    stat.add("references retaken since the reset (the gel came free)", last_.reference_retakes);
+    stat.add("last reference retaken", last_.reference_note.empty() ? std::string("never") : last_.reference_note);
     stat.add("contact markers", last_.contact_markers);
     diagnoseInput(stat);
     stat.add("processing time (ms per frame)", ms_mean_);

@@ -13,6 +13,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <cv_bridge/cv_bridge.h>
 #include <rosbag/bag.h>
@@ -31,7 +33,7 @@ void printHeader()
   std::printf(
       "frame,stamp,state,unstable,angle,confidence,cor_x,cor_y,tx,ty,method,markers_tracked,"
       "contact_markers,contact_area,onset,ms,error,marker_angle,marker_sigma,imprint_angle,imprint_sigma,"
-      "imprint_quality\n");
+      "imprint_quality,referenced,gel_texture,reference_texture,reference_in_contact,reference_retakes\n");
 }
 
 void printRow(rotation_detector::RotationDetector& detector, const cv::Mat& image, int frame, double stamp)
@@ -39,15 +41,37 @@ void printRow(rotation_detector::RotationDetector& detector, const cv::Mat& imag
   const auto t0 = std::chrono::steady_clock::now();
   const rotation_detector::Result r = detector.process(image, stamp);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("%d,%.6f,%d,%d,%.6f,%.3f,%.2f,%.2f,%.2f,%.2f,%d,%d,%d,%.0f,%.6f,%.3f,%d,%.6f,%.6f,%.6f,%.6f,%.3f\n",
-              frame, stamp, static_cast<int>(r.state), r.unstable ? 1 : 0, r.angle, r.direction_confidence,
-              r.center_of_rotation.x, r.center_of_rotation.y, r.translation.x, r.translation.y,
-              static_cast<int>(r.method), r.markers_tracked, r.contact_markers, r.contact_area, r.onset_stamp, ms,
-              static_cast<int>(r.error), r.marker_angle, r.marker_sigma, r.imprint_angle, r.imprint_sigma,
-              r.imprint_quality);
+  std::printf(
+      "%d,%.6f,%d,%d,%.6f,%.3f,%.2f,%.2f,%.2f,%.2f,%d,%d,%d,%.0f,%.6f,%.3f,%d,%.6f,%.6f,%.6f,%.6f,%.3f,%d,%.5f,"
+      "%.5f,%d,%d\n",
+      frame, stamp, static_cast<int>(r.state), r.unstable ? 1 : 0, r.angle, r.direction_confidence,
+      r.center_of_rotation.x, r.center_of_rotation.y, r.translation.x, r.translation.y, static_cast<int>(r.method),
+      r.markers_tracked, r.contact_markers, r.contact_area, r.onset_stamp, ms, static_cast<int>(r.error),
+      r.marker_angle, r.marker_sigma, r.imprint_angle, r.imprint_sigma, r.imprint_quality, r.referenced ? 1 : 0,
+      r.gel_texture, r.reference_texture, r.reference_in_contact ? 1 : 0, r.reference_retakes);
 }
-// --set NAME=VALUE: a threshold of cfg/Thresholds.cfg by the nodelet's parameter name (angles in degrees).
-bool setField(rotation_detector::ThresholdsConfig& c, const std::string& assignment, std::string& error)
+/// The nodelet's reference parameters (read once at start, not in cfg/Thresholds.cfg).
+bool setReferenceField(rotation_detector::DetectorConfig& c, const std::string& name, double value)
+{
+  if (name == "expected_markers")
+    c.expected_markers = static_cast<int>(value);
+  else if (name == "reference_max_change")
+    c.reference_max_change = value;
+  else if (name == "reference_max_spread")
+    c.reference_max_spread = value;
+  else if (name == "free_gel_texture")
+    c.free_gel_texture = value;
+  else if (name == "free_gel_ratio")
+    c.free_gel_ratio = value;
+  else
+    return false;
+  return true;
+}
+
+// --set NAME=VALUE: a threshold of cfg/Thresholds.cfg by the nodelet's parameter name (angles in degrees), or one of
+// the reference parameters (kept in @p reference, applied to the core's configuration after the table).
+bool setField(rotation_detector::ThresholdsConfig& c, std::vector<std::pair<std::string, double>>& reference,
+              const std::string& assignment, std::string& error)
 {
   const size_t eq = assignment.find('=');
   char* end = nullptr;
@@ -57,7 +81,14 @@ bool setField(rotation_detector::ThresholdsConfig& c, const std::string& assignm
     error = "expected NAME=NUMBER";
     return false;
   }
-  return rotation_detector::setThreshold(c, assignment.substr(0, eq), value, error);
+  const std::string name = assignment.substr(0, eq);
+  rotation_detector::DetectorConfig probe;
+  if (setReferenceField(probe, name, value))
+  {
+    reference.emplace_back(name, value);
+    return true;
+  }
+  return rotation_detector::setThreshold(c, name, value, error);
 }
 struct Options
 {
@@ -65,6 +96,7 @@ struct Options
   double fps = 25.0;
   int start = 0;
   rotation_detector::ThresholdsConfig thresholds = rotation_detector::ThresholdsConfig::__getDefault__();
+  std::vector<std::pair<std::string, double>> reference;
 };
 
 /// The options after the input path; false (with the reason on stderr) for a bad one.
@@ -86,7 +118,7 @@ bool parseOptions(int argc, char** argv, Options& o)
       o.fps = std::atof(value.c_str());
     else if (name == "--set")
     {
-      if (!setField(o.thresholds, value, error))
+      if (!setField(o.thresholds, o.reference, value, error))
         error = "--set " + value + ": " + error;
     }
     else
@@ -183,7 +215,17 @@ int main(int argc, char** argv)
   }
   rotation_detector::DetectorConfig config;
   std::string invalid;
-  if (!rotation_detector::toCore(options.thresholds, config, invalid))
+  bool usable = rotation_detector::toCore(options.thresholds, config, invalid);
+  for (const auto& field : options.reference)
+  {
+    setReferenceField(config, field.first, field.second);
+  }
+  if (usable)
+  {
+    invalid = config.validate();
+    usable = invalid.empty();
+  }
+  if (!usable)
   {
     std::fprintf(stderr, "bad configuration: %s\n", invalid.c_str());
     return 2;
