@@ -598,3 +598,45 @@ TEST(Detector, AResetWhileTouchingRetakesTheReferenceOnceFree)
   EXPECT_EQ(freed.back().state, State::kNoContact);
   EXPECT_FALSE(freed.back().reference_in_contact);
 }
+
+TEST(Detector, TheEdgeDirectionFollowsTheImprint)
+{
+  Gel gel;
+  gel.setContact(0.1, 0.4, 0.8, 0.2);  // a strip: its long edges give the direction
+  RotationDetector d;
+  // The imprint (and the dots) turn to +12 deg; the edges' direction turns with it, in the angle's sign.
+  const auto r = grasp(d, gel, 24,
+                       [](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         a = 0.5 * kDeg * k;
+                         s = {};
+                         sp = 0;
+                       });
+  // It under-reads by ~1.6 deg here: the grid's dots, masked out of the map, cut the strip's edges where they do not
+  // turn.
+  EXPECT_GT(r.back().edge_coherence, 0.6);
+  EXPECT_NEAR(r.back().edge_angle, 12.0 * kDeg, 2.5 * kDeg);
+  EXPECT_GT(r.back().edge_angle, 8.0 * kDeg);
+  EXPECT_NEAR(r.back().angle, 12.0 * kDeg, 0.4 * kDeg);
+}
+
+TEST(EdgeDirection, AStraightEdgeAndNone)
+{
+  cv::Mat map(120, 160, CV_32F, cv::Scalar(0)), mask(120, 160, CV_8U, cv::Scalar(0));
+  // A band along a line at 30 deg (image axes, y down) through the middle.
+  const double a = 30.0 * kDeg;
+  for (int y = 0; y < map.rows; ++y)
+    for (int x = 0; x < map.cols; ++x)
+    {
+      const double across = -(x - 80) * std::sin(a) + (y - 60) * std::cos(a);
+      map.at<float>(y, x) = static_cast<float>(std::abs(across) < 15 ? 20.0 : 0.0);
+    }
+  cv::GaussianBlur(map, map, cv::Size(), 2.0);
+  mask.setTo(255);
+  const EdgeDirection e = edgeDirection(map, mask);
+  ASSERT_TRUE(e.valid);
+  EXPECT_NEAR(e.angle, a, 1.0 * kDeg);
+  EXPECT_GT(e.coherence, 0.9);
+  EXPECT_FALSE(edgeDirection(cv::Mat(120, 160, CV_32F, cv::Scalar(5)), mask).valid);  // flat: no edge
+  EXPECT_FALSE(edgeDirection(map, cv::Mat()).valid);
+}

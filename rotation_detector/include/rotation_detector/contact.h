@@ -22,6 +22,23 @@ namespace rotation_detector
  */
 double gelTexture(const cv::Mat& gray, const cv::Mat& dots, double spacing);
 
+/// The dominant direction of a contact map's edges (its structure tensor).
+struct EdgeDirection
+{
+  bool valid = false;      ///< false: no gradient in the region
+  double angle = 0.0;      ///< rad in (-pi/2, pi/2], image axes (x right, y down): the edges' direction
+  double coherence = 0.0;  ///< 0 (no direction: a round or blotchy imprint) .. 1 (straight, parallel edges)
+};
+
+/**
+ * The direction of the edges of @p map (ContactMap::small()) in and around @p mask (CV_8U, any size, resized to the
+ * map's): the orientation of the map's structure tensor, the squared gradients summed over the mask grown by 3 px of
+ * the map, where @p valid (ContactMap::smallValid(); empty: everywhere) is >= 0.25 over the gradient's 3 x 3. It
+ * follows an imprint's outline and ridges as they turn, also where the imprint is not rigid (an edge sweeping across
+ * the gel), where a registration fails.
+ */
+EdgeDirection edgeDirection(const cv::Mat& map, const cv::Mat& mask, const cv::Mat& valid = cv::Mat());
+
 class ContactMap
 {
 public:
@@ -41,6 +58,8 @@ public:
   int area() const { return area_; }               ///< px in contact (of mask(), counted once per frame)
   const cv::Mat& small() const { return small_; }  ///< CV_32F, the map at ~160 px wide
   double scale() const { return scale_; }          ///< small() / full size
+  /// CV_32F, small()'s size: the share of unmasked (not dot) pixels each value of small() was smoothed from.
+  const cv::Mat& smallValid() const { return small_valid_; }
   double noise() const { return noise_; }
   void clearMask()
   {
@@ -55,7 +74,7 @@ private:
   double noise_ = 2.0;
   double scale_ = 1.0;
   int area_ = 0;
-  cv::Mat work_, diff_, valid_, smooth_, norm_, mask_, small_;
+  cv::Mat work_, diff_, valid_, smooth_, norm_, mask_, small_, small_valid_;
 };
 
 class ImprintRegistration

@@ -158,6 +158,11 @@ struct Result
   double imprint_angle = 0.0;
   double imprint_sigma = 0.0;    ///< standard deviation of imprint_angle from the registration
   double imprint_quality = 0.0;  ///< correlation of the imprint with the stable one, 0..1
+  /// The contact map's edge direction (edgeDirection()): its turn since stable contact (rad, followed through
+  /// +-90 deg frame by frame; held while the coherence is under 0.3) and this frame's coherence (0..1; 0 = not
+  /// measured). Not used for the angle yet.
+  double edge_angle = 0.0;
+  double edge_coherence = 0.0;
   int markers_tracked = 0;
   int contact_markers = 0;
   double contact_area = 0.0;   ///< px^2
@@ -245,6 +250,8 @@ private:
   double contactMotion() const;
   void enterStable(double stamp);
   void measure(Result& r, double stamp);
+  /// The turn of the contact map's edge direction since stable contact (Result::edge_angle, edge_coherence).
+  void measureEdge(Result& r);
   /// The rigid fit (or the paper's vote) of the contact markers: the angle and whether it counts as a rotation.
   void measureMarkers(Result& r, const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to,
                       const std::vector<double>& weights, const std::vector<cv::Point2d>& m0, double& angle,
@@ -300,6 +307,9 @@ private:
   bool contact_gone_ = false;            // the contact vanished while it was being lost
   State resume_state_ = State::kStable;  // the measuring state a kLosingContact returns to
   cv::Point2d stable_centroid_;
+  double stable_edge_ = 0.0;  // the edge direction at stable contact (rad)
+  bool stable_edge_valid_ = false;
+  double edge_turn_ = 0.0;  // the last frame's turn of it, to follow it past +-90 deg
 
   Result last_;
 };

@@ -71,6 +71,59 @@ double gelTexture(const cv::Mat& gray, const cv::Mat& dots, double spacing)
   return n > 0 && mean > 1.0 ? std::sqrt(sum / n) / mean : 0.0;
 }
 
+EdgeDirection edgeDirection(const cv::Mat& map, const cv::Mat& mask, const cv::Mat& valid)
+{
+  EdgeDirection out;
+  if (map.empty() || mask.empty())
+  {
+    return out;
+  }
+  cv::Mat region, gx, gy;
+  cv::resize(mask, region, map.size(), 0, 0, cv::INTER_AREA);
+  cv::dilate(region, region, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(7, 7)));
+  if (!valid.empty())
+  {
+    // Not where the 3x3 gradient reaches into a masked dot: the holes' rims are edges of the mask, not the imprint.
+    cv::Mat solid;
+    cv::erode(valid, solid, cv::Mat());
+    cv::Mat kept;
+    cv::compare(solid, 0.5, kept, cv::CMP_GE);
+    region &= kept;
+  }
+  cv::Sobel(map, gx, CV_32F, 1, 0, 3);
+  cv::Sobel(map, gy, CV_32F, 0, 1, 3);
+  double xx = 0.0, yy = 0.0, xy = 0.0;
+  for (int y = 1; y < map.rows - 1; ++y)  // Sobel's border rows and columns hold no gradient of the map
+  {
+    const uint8_t* in = region.ptr<uint8_t>(y);
+    const float *a = gx.ptr<float>(y), *b = gy.ptr<float>(y);
+    for (int x = 1; x < map.cols - 1; ++x)
+    {
+      if (in[x])
+      {
+        xx += a[x] * a[x];
+        yy += b[x] * b[x];
+        xy += a[x] * b[x];
+      }
+    }
+  }
+  const double trace = xx + yy;
+  if (!(trace > 1e-9))
+  {
+    return out;
+  }
+  out.valid = true;
+  out.coherence = std::sqrt((xx - yy) * (xx - yy) + 4.0 * xy * xy) / trace;
+  // The gradients' dominant orientation, turned by 90 deg: the edges run across their gradients.
+  double angle = 0.5 * std::atan2(2.0 * xy, xx - yy) + M_PI / 2;
+  if (angle > M_PI / 2)
+  {
+    angle -= M_PI;
+  }
+  out.angle = angle;
+  return out;
+}
+
 double ContactMap::flickerGain(const cv::Mat& bgr, const cv::Mat& reference)
 {
   // Flicker: a global gain between the frame and the reference, from a sparse robust sample.
@@ -124,6 +177,7 @@ void ContactMap::update(const cv::Mat& bgr, const cv::Mat& reference, const cv::
 
   scale_ = std::min(1.0, 160.0 / bgr.cols);
   cv::resize(smooth_f, small_, cv::Size(), scale_, scale_, cv::INTER_AREA);
+  cv::resize(norm_f, small_valid_, small_.size(), 0, 0, cv::INTER_AREA);
 
   if (threshold <= 0)
   {

@@ -592,6 +592,10 @@ void RotationDetector::enterStable(double stamp)
   }
   const Orientation region = regionOrientation(contact_.mask());
   stable_centroid_ = region.centroid;
+  const EdgeDirection edge = edgeDirection(contact_.small(), contact_.mask(), contact_.smallValid());
+  stable_edge_ = edge.angle;
+  stable_edge_valid_ = edge.valid;
+  edge_turn_ = 0.0;
   peak_area_ = previous_area_ = region.area;  // the mask's pixel count, as contact_.area()
   // Markers count as inside when they sit a quarter spacing or more inside the contact: a thin edge (a pen,
   // a wrench) has markers along its rim only, which barely follow it.
@@ -665,6 +669,25 @@ void RotationDetector::measure(Result& r, double stamp)
     fuseImprint(r, angle);
   }
   decide(r, angle, rotation_seen, shift.magnitude >= config_.onset_translation * markers_.spacing(), stamp);
+  measureEdge(r);
+}
+
+void RotationDetector::measureEdge(Result& r)
+{
+  // Under this coherence the direction is mostly noise (a blotchy imprint): the turn is held, not followed through it.
+  constexpr double kMinCoherence = 0.3;
+  const EdgeDirection edge = edgeDirection(contact_.small(), contact_.mask(), contact_.smallValid());
+  r.edge_angle = edge_turn_;
+  r.edge_coherence = edge.coherence;
+  if (!edge.valid || !stable_edge_valid_ || edge.coherence < kMinCoherence)
+  {
+    return;
+  }
+  // A direction is only known modulo 180 deg: the turn nearest to the last frame's.
+  double turn = edge.angle - stable_edge_;
+  turn += M_PI * std::round((edge_turn_ - turn) / M_PI);
+  edge_turn_ = turn;
+  r.edge_angle = turn;
 }
 
 void RotationDetector::measureMarkers(Result& r, const std::vector<cv::Point2d>& from,
