@@ -50,18 +50,22 @@ def image_message(image, stamp, seq=0, frame_id=FRAME_ID):
     return msg
 
 
-def make_grasp(out_dir, index, sensor, kind, seed):
-    """Simulates one grasp into `out_dir`/grasp_NNNN.bag; returns its labels entry."""
+def make_grasp(out_dir, index, sensor, kind, seed, hard=False):
+    """Simulates one grasp into `out_dir`/grasp_NNNN.bag; returns its labels entry. With `hard`, the phenomena of
+    episode.HARDER too, from a stream of their own (the rest of the grasp is the default set's)."""
     rng = np.random.default_rng(seed)
-    scenario = episode.sample_scenario(rng, sensor, kind)
+    harder = np.random.default_rng([seed, 16]) if hard else None
+    scenario = episode.sample_scenario(rng, sensor, kind, harder=harder)
     name = 'grasp_%04d.bag' % index
     fps = scenario.sensor_config().fps
-    gels, states, frames = [], [], 0
+    gels, states, frames, inside = [], [], 0, 0
     with rosbag.Bag(os.path.join(out_dir, name + '.part'), 'w') as bag:
         for i, (image, truth, state, gel) in enumerate(episode.simulate(scenario)):
             stamp = rospy.Time.from_sec(START + i / fps)
             bag.write(IMAGE_TOPIC, image_message(image, stamp, i), stamp)
             record = truth.to_dict()
+            if gel.phase in ('settle', 'lift', 'hold'):
+                inside = max(inside, int(np.count_nonzero(truth.in_contact & truth.visible)))
             record.update(frame=i, slip_translation=state.slip_translation, rotating_slip=state.rotating_slip)
             bag.write(TRUTH_TOPIC, String(data=json.dumps(record)), stamp)
             gels.append(gel)
@@ -77,7 +81,7 @@ def make_grasp(out_dir, index, sensor, kind, seed):
         'angles': [g.object_angle for g in gels], 'gel_angles': [g.gel_angle for g in gels],
         'phases': [g.phase for g in gels], 'rotational_slip': result['rotational_slip'],
         'slip_translation': result['slip_translation'], 'dropped': result['dropped'],
-        'scenario': scenario.to_dict(),
+        'markers_inside': inside, 'harder': list(scenario.harder), 'scenario': scenario.to_dict(),
     }
 
 
@@ -85,10 +89,12 @@ def _make(args):
     return make_grasp(*args)
 
 
-def make_dataset(out_dir, n, seed, sensor='both', workers=None, progress=None):
-    """Writes n grasps and labels.json into out_dir, in parallel; returns the labels."""
+def make_dataset(out_dir, n, seed, sensor='both', workers=None, progress=None, hard=False):
+    """Writes n grasps and labels.json into out_dir, in parallel; returns the labels. With `hard`, the harder set:
+    grasps drawn as without it, with episode.HARDER's phenomena added to some (a grasp whose phenomena change its
+    class draws again, so it may differ from the default set's)."""
     os.makedirs(out_dir, exist_ok=True)
-    jobs = [(out_dir,) + p for p in plan(n, seed, sensor)]
+    jobs = [(out_dir,) + p + (hard,) for p in plan(n, seed, sensor)]
     workers = workers or os.cpu_count() or 1
     entries = []
     start = time.monotonic()
@@ -105,7 +111,7 @@ def make_dataset(out_dir, n, seed, sensor='both', workers=None, progress=None):
         pool.shutdown()
     entries.sort(key=lambda e: e['index'])
     labels = {
-        'version': 1, 'seed': seed, 'sensor': sensor, 'count': len(entries),
+        'version': 1, 'seed': seed, 'sensor': sensor, 'count': len(entries), 'hard': bool(hard),
         'rotation_threshold_deg': math.degrees(episode.ROTATION_THRESHOLD),
         'onset_angle_deg': math.degrees(episode.ONSET_ANGLE),
         'image_topic': IMAGE_TOPIC, 'truth_topic': TRUTH_TOPIC,

@@ -19,12 +19,17 @@ ROTATION_THRESHOLD = math.radians(5.0)
 ONSET_ANGLE = math.radians(0.5)
 SLIP_THRESHOLD = 0.0005  # m
 KINDS = ('stable', 'rotational', 'translational')
+# The harder set's phenomena (make_dataset --hard) and the share of grasps that get each.
+HARDER = {'few_markers': 0.2, 'start_in_contact': 0.2}
 
 
 @dataclass
 class Timeline:
-    """Seconds of each phase; the lift goes up at `lift_speed` to `lift_height` and holds."""
+    """Seconds of each phase; the lift goes up at `lift_speed` to `lift_height` and holds. With `pre_touch` the
+    recording starts with the object already pressed on the gel (a recording, or a detector reset, that starts in
+    contact), for that long, before it comes free for the approach."""
 
+    pre_touch: float = 0.0
     approach: float = 0.3
     press: float = 0.3
     settle: float = 0.8
@@ -33,10 +38,14 @@ class Timeline:
     hold: float = 1.0
 
     def duration(self):
-        return self.approach + self.press + self.settle + self.lift_height / self.lift_speed + self.hold
+        return (self.pre_touch + self.approach + self.press + self.settle + self.lift_height / self.lift_speed +
+                self.hold)
 
     def at(self, t):
         """(phase, press fraction 0..1, lift in m) at time t."""
+        if t < self.pre_touch:
+            return 'pre_touch', 1.0, 0.0
+        t -= self.pre_touch
         if t < self.approach:
             return 'no_contact', 0.0, 0.0
         t -= self.approach
@@ -69,6 +78,7 @@ class Scenario:
     effects: Effects = field(default_factory=Effects)
     timeline: Timeline = field(default_factory=Timeline)
     kind: str = ''                   # the class it was drawn for, if any
+    harder: list = field(default_factory=list)  # the phenomena of the harder set it has (HARDER), if any
 
     def sensor_config(self):
         return with_sensor(self.sensor, **self.sensor_changes)
@@ -104,7 +114,8 @@ def simulate(scenario, render=True):
     for i in range(frames):
         t = i * period
         phase, press, lift = scenario.timeline.at(t)
-        state = physics.step(lift, duration=period) if press >= 1.0 else physics.state
+        # Before the grasp (pre_touch) the object only rests on the gel: no load, nothing turns.
+        state = physics.step(lift, duration=period) if press >= 1.0 and phase != 'pre_touch' else physics.state
         if state.dropped:
             phase, press = 'dropped', 0.0
         # The physics' angle is positive when the +axis side goes down; seen in the image that is a
@@ -143,12 +154,16 @@ def label(gel_states, physics_states):
     }
 
 
-def sample_scenario(rng, sensor='mini', kind=None, tries=60):
-    """Draws a scenario; with `kind`, one whose physics gives that class (rejection on the physics alone)."""
+def sample_scenario(rng, sensor='mini', kind=None, tries=60, harder=None):
+    """Draws a scenario; with `kind`, one whose physics gives that class (rejection on the physics alone). With
+    `harder` (a numpy Generator of its own), the phenomena of HARDER are drawn from it, so that everything else is
+    drawn as for the default set."""
     if kind is not None and kind not in KINDS:
         raise ValueError('kind is %r; it must be one of %s' % (kind, ', '.join(KINDS)))
     for _ in range(tries):
         scenario = _draw(rng, sensor, kind)
+        if harder is not None:
+            _harden(harder, scenario)
         if kind is None:
             return scenario
         result = label(*_physics_only(scenario))
@@ -156,6 +171,25 @@ def sample_scenario(rng, sensor='mini', kind=None, tries=60):
         if result['label'] == kind and (kind == 'translational' or not result['dropped']):
             return scenario
     raise RuntimeError('no %s scenario found in %d draws' % (kind, tries))
+
+
+def _harden(rng, scenario):
+    """Adds HARDER's phenomena to a drawn scenario, each with its share."""
+    spacing = scenario.sensor_config().grid_spacing()
+    scenario.harder = []
+    if rng.uniform() < HARDER['few_markers']:
+        # A small contact (a knob, a corner): one to four markers inside, often none deep inside.
+        c = scenario.contact
+        c.half_length = rng.uniform(0.6, 1.3) * spacing
+        c.half_width = rng.uniform(0.4, 0.9) * spacing
+        c.shape = str(rng.choice(['rect', 'ellipse']))
+        scenario.harder.append('few_markers')
+    if rng.uniform() < HARDER['start_in_contact']:
+        # The object already rests on the gel when the recording (or the detector) starts, then comes free.
+        t = scenario.timeline
+        t.pre_touch = rng.uniform(0.2, 0.8)
+        t.approach = max(t.approach, rng.uniform(0.5, 0.8))
+        scenario.harder.append('start_in_contact')
 
 
 def _physics_only(scenario):

@@ -39,6 +39,41 @@ class EpisodeTest(unittest.TestCase):
         with self.assertRaises(ValueError):
             episode.sample_scenario(np.random.default_rng(0), 'mini', 'wobbly')
 
+    def test_a_recording_that_starts_in_contact(self):
+        t = episode.Timeline(pre_touch=0.4, approach=0.5)
+        self.assertEqual(t.at(0.1), ('pre_touch', 1.0, 0.0))
+        self.assertEqual(t.at(0.5)[0], 'no_contact')
+        self.assertAlmostEqual(t.duration(), episode.Timeline(approach=0.5).duration() + 0.4)
+        scenario = episode.sample_scenario(np.random.default_rng(5), 'mini', 'rotational')
+        scenario.timeline.pre_touch = 0.4
+        gels, states = episode._physics_only(scenario)
+        pre = [g for g in gels if g.phase == 'pre_touch']
+        self.assertEqual(len(pre), 10)  # 0.4 s at 25 fps
+        # Pressed, nothing turning or loaded; then free before the grasp; and the grasp still turns the object.
+        self.assertTrue(all(g.press == 1.0 and g.object_angle == 0.0 and g.load == 0.0 for g in pre))
+        self.assertEqual(gels[len(pre)].phase, 'no_contact')
+        self.assertEqual(episode.label(gels, states)['label'], 'rotational')
+
+    def test_the_harder_set_draws_its_phenomena_apart(self):
+        plain = episode.sample_scenario(np.random.default_rng(7), 'mini', None)
+        seen = set()
+        for k in range(40):
+            harder = np.random.default_rng([k, 16])
+            scenario = episode.sample_scenario(np.random.default_rng(7), 'mini', None, harder=harder)
+            seen.update(scenario.harder)
+            # Everything else is drawn as in the default set.
+            self.assertEqual(scenario.obj, plain.obj)
+            self.assertEqual(scenario.offset, plain.offset)
+            spacing = scenario.sensor_config().grid_spacing()
+            if 'few_markers' in scenario.harder:
+                self.assertLessEqual(scenario.contact.half_length, 1.3 * spacing)
+                self.assertLessEqual(scenario.contact.half_width, 0.9 * spacing)
+            else:
+                self.assertEqual(scenario.contact, plain.contact)
+            self.assertEqual(scenario.timeline.pre_touch > 0, 'start_in_contact' in scenario.harder)
+        self.assertEqual(seen, set(episode.HARDER))
+        self.assertEqual(plain.harder, [])
+
 
 class DatasetTest(unittest.TestCase):
 
@@ -67,6 +102,15 @@ class DatasetTest(unittest.TestCase):
             self.assertAlmostEqual((stamps[-1] - stamps[0]) / (len(stamps) - 1), 1.0 / g['fps'], places=6)
             self.assertAlmostEqual(truths[-1]['object_angle'], g['angles'][-1], places=9)
             self.assertEqual(g['label'], g['drawn_as'])
+
+    def test_the_harder_set_lists_its_phenomena(self):
+        labels = dataset.make_dataset(self.out, 6, seed=4, sensor='mini', workers=2, hard=True)
+        self.assertTrue(labels['hard'])
+        for g in labels['grasps']:
+            self.assertTrue(set(g['harder']) <= set(episode.HARDER))
+            self.assertGreaterEqual(g['markers_inside'], 0)
+            if 'start_in_contact' in g['harder']:
+                self.assertEqual(g['phases'][0], 'pre_touch')
 
     def test_same_seed_same_dataset(self):
         a = dataset.make_dataset(os.path.join(self.out, 'a'), 2, seed=9, sensor='mini', workers=1)
