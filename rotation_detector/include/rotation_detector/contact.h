@@ -22,6 +22,23 @@ namespace rotation_detector
  */
 double gelTexture(const cv::Mat& gray, const cv::Mat& dots, double spacing);
 
+/// gelTexture() per pixel, to compare regions: the squared detail (grey levels^2) at the reduced size, -1 where it is
+/// not measured (a dot, its ring, the border).
+struct TextureMap
+{
+  cv::Mat detail;           ///< CV_32F
+  double brightness = 0.0;  ///< mean grey level of the reduced image
+
+  /**
+   * The texture (as gelTexture()) over the measured pixels where @p region (CV_8U, detail's size; empty: all) is
+   * non-zero (@p inside) or zero; 0 if none. @p count, if given, gets how many pixels it is from.
+   */
+  double rms(const cv::Mat& region = cv::Mat(), bool inside = true, int* count = nullptr) const;
+};
+
+/// The map behind gelTexture().
+TextureMap textureMap(const cv::Mat& gray, const cv::Mat& dots, double spacing);
+
 /// The dominant direction of a contact map's edges (its structure tensor).
 struct EdgeDirection
 {

@@ -71,8 +71,11 @@ struct DetectorConfig
   /// gelTexture() of the reference above this: reported as holding a contact (Result::reference_in_contact); the
   /// real GelSight Minis read 0.0085-0.0151 free, up to 0.071 pressed; [0, 1], 0 = never reported.
   double free_gel_texture = 0.016;
-  /// Frames less textured than this share of the reference, reference_frames in a row: the gel has come free of a
-  /// contact the reference held, the reference is retaken from the next frames; [0, 0.95], 0 = never.
+  /// The gel coming free of a contact the reference held: where the frame differs from the reference, the
+  /// reference's texture is further from the free gel's around it than the frame's, by more than 1 / this (either
+  /// way: a textured or a smooth object), for reference_frames frames in a row (a change over nearly all the gel:
+  /// the frame less textured than this share of the reference). The reference is then retaken from the next
+  /// frames; [0, 0.95], 0 = never.
   double free_gel_ratio = 0.75;
   double drift_rate = 0.05;  ///< weight of each contact-free frame in M0 (lighting drift)
 
@@ -93,7 +96,7 @@ struct DetectorConfig
   double paper_onset_fraction = 0.5;                     ///< paper: share of contact markers over a threshold
 
   int min_contact_markers = 5;                      ///< fewer: the contour method carries the measurement
-  double contour_onset_angle = 1.0 * M_PI / 180.0;  ///< contour method: |angle| that starts ROTATING
+  double contour_onset_angle = 1.0 * M_PI / 180.0;  ///< contour method: |angle| that starts ROTATING (and 3 sigma)
   double slip_margin = 2.0 * M_PI / 180.0;          ///< contour turning this much beyond the markers: rotational slip
   double slip_check_angle = 2.0 * M_PI / 180.0;     ///< markers' |angle| from which the imprint is checked for slip
   double min_imprint_quality = 0.5;                 ///< correlation of the imprint with the stable one to use it
@@ -229,9 +232,13 @@ private:
   void fillReference(Result& r) const;
   /// kNone when @p grid (and the averaged frames' @p change) is a plausible reference, else why in @p why.
   ReferenceError checkReference(const GridStats& grid, double change, std::string& why);
-  /// True (and the reference forgotten, to be retaken from the next frames) when the gel has been clearly less
-  /// textured than the reference for reference_frames frames: the reference held a contact that has left.
-  bool retakeIfFreed(Result& r);
+  /// True (and the reference forgotten, to be retaken from the next frames) when, for reference_frames frames in a
+  /// row, the frame has looked more like a free gel than the reference where they differ: the reference held a
+  /// contact that has left.
+  bool retakeIfFreed(Result& r, const TextureMap& now);
+  /// Where this frame's contact map differs from the reference, the reference's texture is further from the free
+  /// gel's around it (the same in both) than the frame's, by more than 1 / free_gel_ratio.
+  bool freerThanReference(const TextureMap& now) const;
   /// Largest mean |gain x frame - mean| over the frames averaged into the reference (grey levels).
   double referenceChange(const cv::Mat& mean_gray) const;
   /// @p image as 8-bit BGR and gray (views of it where it already is); false with r.error for a frame it refuses.
@@ -278,6 +285,7 @@ private:
   std::string reference_detail_;
   int reference_refusals_ = 0;
   double reference_texture_ = 0.0;
+  TextureMap reference_texture_map_;
   int free_run_ = 0;  // frames in a row less textured than free_gel_ratio x the reference
   int reference_retakes_ = 0;
   std::string reference_note_;

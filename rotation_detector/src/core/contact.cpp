@@ -10,7 +10,7 @@
 
 namespace rotation_detector
 {
-double gelTexture(const cv::Mat& gray, const cv::Mat& dots, double spacing)
+TextureMap textureMap(const cv::Mat& gray, const cv::Mat& dots, double spacing)
 {
   // Halved (the area resampling's fast path) while the spacing stays >= 10 px: the resampling is the fine scale.
   cv::Mat g = gray, d = dots;
@@ -50,25 +50,54 @@ double gelTexture(const cv::Mat& gray, const cv::Mat& dots, double spacing)
   cv::blur(both, coarse, cv::Size(box, box), cv::Point(-1, -1), cv::BORDER_REPLICATE);
   cv::blur(coarse, coarse, cv::Size(box, box), cv::Point(-1, -1), cv::BORDER_REPLICATE);
   const int border = box / 2;
-  double sum = 0.0;
-  int n = 0;
+  TextureMap out;
+  out.detail = cv::Mat(g.size(), CV_32F, cv::Scalar(-1.0f));
   for (int y = border; y < g.rows - border; ++y)
   {
     const uint8_t* ok = valid.ptr<uint8_t>(y);
     const float* f = gv.ptr<float>(y);
     const cv::Vec2f* c = coarse.ptr<cv::Vec2f>(y);
+    float* d = out.detail.ptr<float>(y);
     for (int x = border; x < g.cols - border; ++x)
     {
       if (ok[x] && c[x][1] > 0.05f)
       {
-        const double detail = f[x] - c[x][0] / c[x][1];
-        sum += detail * detail;
+        const float detail = f[x] - c[x][0] / c[x][1];
+        d[x] = detail * detail;
+      }
+    }
+  }
+  out.brightness = cv::mean(g)[0];
+  return out;
+}
+
+double TextureMap::rms(const cv::Mat& region, bool inside, int* count) const
+{
+  double sum = 0.0;
+  int n = 0;
+  for (int y = 0; y < detail.rows; ++y)
+  {
+    const float* d = detail.ptr<float>(y);
+    const uint8_t* in = region.empty() ? nullptr : region.ptr<uint8_t>(y);
+    for (int x = 0; x < detail.cols; ++x)
+    {
+      if (d[x] >= 0 && (!in || (in[x] != 0) == inside))
+      {
+        sum += d[x];
         ++n;
       }
     }
   }
-  const double mean = cv::mean(g)[0];
-  return n > 0 && mean > 1.0 ? std::sqrt(sum / n) / mean : 0.0;
+  if (count)
+  {
+    *count = n;
+  }
+  return n > 0 && brightness > 1.0 ? std::sqrt(sum / n) / brightness : 0.0;
+}
+
+double gelTexture(const cv::Mat& gray, const cv::Mat& dots, double spacing)
+{
+  return textureMap(gray, dots, spacing).rms();
 }
 
 EdgeDirection edgeDirection(const cv::Mat& map, const cv::Mat& mask, const cv::Mat& valid)

@@ -181,10 +181,38 @@ void RotationDetector::fillReference(Result& r) const
   r.reference_note = reference_note_;
 }
 
-bool RotationDetector::retakeIfFreed(Result& r)
+bool RotationDetector::freerThanReference(const TextureMap& now) const
 {
-  const bool freer = config_.free_gel_ratio > 0 && r.gel_texture < config_.free_gel_ratio * reference_texture_;
-  free_run_ = freer ? free_run_ + 1 : 0;
+  if (contact_.mask().empty() || contact_.area() == 0)
+  {
+    return false;  // nothing differs from the reference
+  }
+  cv::Mat region;
+  cv::resize(contact_.mask(), region, now.detail.size(), 0, 0, cv::INTER_AREA);
+  cv::compare(region, 127, region, cv::CMP_GT);
+  int inside = 0, outside = 0;
+  const double now_in = now.rms(region, true, &inside), now_out = now.rms(region, false, &outside);
+  const double ref_in = reference_texture_map_.rms(region, true), ref_out = reference_texture_map_.rms(region, false);
+  if (inside < 20 || now_in <= 0 || ref_in <= 0)
+  {
+    return false;
+  }
+  if (outside < 0.15 * (inside + outside) || now_out <= 0 || ref_out <= 0)
+  {
+    // The change covers (nearly) all of the gel: the whole frames, the free gel's level unknown.
+    return now.rms() < config_.free_gel_ratio * reference_texture_;
+  }
+  // Where the frame differs from the reference, which of the two looks like the free gel around it (the same in
+  // both)? A contact on a free reference: the frame deviates there. A reference that held a contact now gone: the
+  // reference deviates, by more than 1 / free_gel_ratio beyond the frame, either way (a textured or a smooth object).
+  const double free_level = std::sqrt(now_out * ref_out);
+  const double now_off = std::abs(std::log(now_in / free_level)), ref_off = std::abs(std::log(ref_in / free_level));
+  return ref_off - now_off > -std::log(config_.free_gel_ratio);
+}
+
+bool RotationDetector::retakeIfFreed(Result& r, const TextureMap& now)
+{
+  free_run_ = freerThanReference(now) ? free_run_ + 1 : 0;
   if (free_run_ < config_.reference_frames)
   {
     return false;
@@ -236,15 +264,19 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
   tracker_.update(blobs, 0.5 * markers_.spacing());
   r.markers_tracked = tracker_.found();
   ++r.frame;
-  r.gel_texture = config_.free_gel_ratio > 0 ? gelTexture(gray, dots_, markers_.spacing()) : 0.0;
-  if (retakeIfFreed(r))
-  {
-    last_ = r;
-    return r;
-  }
   const double min_area = config_.contact_min_area * size_.area();
   contact_.update(bgr, reference_u8_, dots_, reference_dots_, mapKernel(), config_.contact_threshold, min_area,
                   last_.state == State::kNoContact);
+  if (config_.free_gel_ratio > 0)
+  {
+    const TextureMap texture = textureMap(gray, dots_, markers_.spacing());
+    r.gel_texture = texture.rms();
+    if (retakeIfFreed(r, texture))
+    {
+      last_ = r;
+      return r;
+    }
+  }
   r.contact_area = contact_.area();
   const bool touching = r.contact_area >= min_area;
   advanceContact(r, touching, bgr, stamp);
@@ -437,7 +469,8 @@ void RotationDetector::takeReference(double stamp)
     ++reference_refusals_;
     return;
   }
-  reference_texture_ = gelTexture(gray, reference_dots_, markers_.spacing());
+  reference_texture_map_ = textureMap(gray, reference_dots_, markers_.spacing());
+  reference_texture_ = reference_texture_map_.rms();
   cv::dilate(reference_dots_, reference_dots_, cv::Mat(), cv::Point(-1, -1), 2);
   tracker_.reset(blobs);
   contact_.resetNoise();
@@ -658,7 +691,8 @@ void RotationDetector::measure(Result& r, double stamp)
     angle = r.imprint_angle;
     r.center_of_rotation = stable_centroid_;
     r.direction_confidence = 1.0;
-    rotation_seen = std::abs(angle) >= config_.contour_onset_angle;
+    // No onset from noise: the turn must stand out of its own uncertainty (three standard deviations).
+    rotation_seen = std::abs(angle) >= std::max(config_.contour_onset_angle, 3.0 * r.imprint_sigma);
   }
   else
   {
