@@ -529,15 +529,6 @@ TEST(Detector, AContactThatComesBackIsMeasuredAgain)
   EXPECT_TRUE(r.back().unstable);
 }
 
-/// Frames of @p gel from frame @p f on: @p n pressed (turned by @p angle) or free; every result.
-static std::vector<Result> run(RotationDetector& d, Gel& gel, int& f, int n, bool touching, double angle = 0.0)
-{
-  std::vector<Result> out;
-  for (int i = 0; i < n; ++i, ++f)
-    out.push_back(d.process(gel.frame(touching, angle, {}, 0, f), f / 25.0));
-  return out;
-}
-
 TEST(Detector, AReferenceTakenInContactIsRetakenWhenTheGelComesFree)
 {
   Gel gel;

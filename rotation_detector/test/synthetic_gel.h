@@ -85,16 +85,24 @@ private:
   cv::Rect2d contact_;
 };
 
+/// Frames of @p gel from frame @p f on (advanced): @p n pressed (turned by @p angle) or free; every result.
+inline std::vector<Result> run(RotationDetector& d, Gel& gel, int& f, int n, bool touching, double angle = 0.0,
+                               double fps = 25.0)
+{
+  std::vector<Result> out;
+  for (int i = 0; i < n; ++i, ++f)
+    out.push_back(d.process(gel.frame(touching, angle, {}, 0, f), f / fps));
+  return out;
+}
+
 /// Runs frames through the detector: idle, press, hold, then `motion(k)` for k = 1..n; returns every result.
 template <typename Motion>
 std::vector<Result> grasp(RotationDetector& d, Gel& gel, int n, Motion motion, double fps = 25.0)
 {
-  std::vector<Result> out;
   int f = 0;
-  for (int i = 0; i < 5; ++i, ++f)
-    out.push_back(d.process(gel.frame(false, 0, {}, 0, f), f / fps));
-  for (int i = 0; i < 20; ++i, ++f)
-    out.push_back(d.process(gel.frame(true, 0, {}, 0, f), f / fps));
+  std::vector<Result> out = run(d, gel, f, 5, false, 0.0, fps);
+  const std::vector<Result> pressed = run(d, gel, f, 20, true, 0.0, fps);
+  out.insert(out.end(), pressed.begin(), pressed.end());
   for (int k = 1; k <= n; ++k, ++f)
   {
     double angle;

@@ -13,30 +13,33 @@
 
 namespace rotation_detector
 {
-/**
- * How textured the gel looks in @p gray (CV_8U), the marker dots of @p dots (CV_8U, non-zero on a dot; empty: none)
- * masked out: the RMS of its detail between ~0.1 and ~0.2 marker spacings (@p spacing, px), a share of its mean
- * brightness. A free gel is smooth between its dots (the real GelSight Minis: 0.0085-0.0151); a pressed one shows its
- * imprint's shading (up to 0.071). Brightness and flicker cancel out. It needs no reference: it tells whether the
- * reference itself holds a contact. Computed on the image halved until the spacing is 10-20 px.
- */
-double gelTexture(const cv::Mat& gray, const cv::Mat& dots, double spacing);
-
-/// gelTexture() per pixel, to compare regions: the squared detail (grey levels^2) at the reduced size, -1 where it is
-/// not measured (a dot, its ring, the border).
-struct TextureMap
+/// A texture (see textureMap()) inside and outside a region, and the pixels it is from.
+struct RegionTexture
 {
-  cv::Mat detail;           ///< CV_32F
-  double brightness = 0.0;  ///< mean grey level of the reduced image
-
-  /**
-   * The texture (as gelTexture()) over the measured pixels where @p region (CV_8U, detail's size; empty: all) is
-   * non-zero (@p inside) or zero; 0 if none. @p count, if given, gets how many pixels it is from.
-   */
-  double rms(const cv::Mat& region = cv::Mat(), bool inside = true, int* count = nullptr) const;
+  double inside = 0.0, outside = 0.0;  ///< 0 where no pixel is measured
+  int inside_pixels = 0, outside_pixels = 0;
 };
 
-/// The map behind gelTexture().
+/// How textured the gel looks, whole and per pixel (textureMap()).
+struct TextureMap
+{
+  /// The RMS of the detail over every measured pixel, a share of the brightness (0 if none).
+  double texture = 0.0;
+  cv::Mat detail;           ///< CV_32F, squared detail (grey levels^2) at the reduced size; -1: not measured
+  double brightness = 0.0;  ///< mean grey level of the reduced image
+
+  /// The texture where @p region (CV_8U, detail's size) is non-zero, and where it is zero.
+  RegionTexture split(const cv::Mat& region) const;
+};
+
+/**
+ * How textured the gel looks in @p gray (CV_8U), the marker dots of @p dots (CV_8U, non-zero on a dot; empty: none)
+ * masked out with a ring round them (their halos): the detail between ~0.1 and ~0.2 marker spacings (@p spacing, px),
+ * per pixel, and its RMS a share of the mean brightness. A free gel is smooth between its dots (the real GelSight
+ * Minis: 0.0085-0.0151); a pressed one shows its imprint's shading (up to 0.071). Brightness and flicker cancel out.
+ * It needs no reference: it tells whether the reference itself holds a contact. Computed on the image halved until
+ * the spacing is 10-20 px.
+ */
 TextureMap textureMap(const cv::Mat& gray, const cv::Mat& dots, double spacing);
 
 /// The dominant direction of a contact map's edges (its structure tensor).

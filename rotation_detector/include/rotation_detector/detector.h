@@ -68,7 +68,7 @@ struct DetectorConfig
       0;  ///< the gel's grid (e.g. 63 for 7x9); a reference outside 0.5..1.5 x it is refused; 0 = any
   int reference_retries = 3;  ///< references in a row unlike the grid learnt before (same size) before it is taken
   // A reference taken while something touches (a recording or a reset that starts in contact) is taken, but:
-  /// gelTexture() of the reference above this: reported as holding a contact (Result::reference_in_contact); the
+  /// textureMap() of the reference above this: reported as holding a contact (Result::reference_in_contact); the
   /// real GelSight Minis read 0.0085-0.0151 free, up to 0.071 pressed; [0, 1], 0 = never reported.
   double free_gel_texture = 0.016;
   /// The gel coming free of a contact the reference held: where the frame differs from the reference, the
@@ -179,7 +179,7 @@ struct Result
   ReferenceError reference_error = ReferenceError::kNone;
   std::string reference_detail;
   int reference_refusals = 0;
-  /// gelTexture() of this frame and of the reference (0 until measured).
+  /// textureMap()'s texture of this frame and of the reference (0 until measured).
   double gel_texture = 0.0;
   double reference_texture = 0.0;
   /// The reference looks pressed (reference_texture over free_gel_texture): a recording or a reset that started in
@@ -284,9 +284,8 @@ private:
   ReferenceError reference_error_ = ReferenceError::kNone;
   std::string reference_detail_;
   int reference_refusals_ = 0;
-  double reference_texture_ = 0.0;
-  TextureMap reference_texture_map_;
-  int free_run_ = 0;  // frames in a row less textured than free_gel_ratio x the reference
+  TextureMap reference_texture_;
+  int free_run_ = 0;  // frames in a row that looked freer than the reference (freerThanReference())
   int reference_retakes_ = 0;
   std::string reference_note_;
   int grid_changed_run_ = 0;  // references in a row unlike previous_grid_

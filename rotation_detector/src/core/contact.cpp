@@ -13,16 +13,16 @@ namespace rotation_detector
 TextureMap textureMap(const cv::Mat& gray, const cv::Mat& dots, double spacing)
 {
   // Halved (the area resampling's fast path) while the spacing stays >= 10 px: the resampling is the fine scale.
-  cv::Mat g = gray, d = dots;
+  cv::Mat g = gray, small_dots = dots;
   double scale = 1.0;
   while (spacing * scale >= 20.0 && g.cols >= 32 && g.rows >= 32)
   {
     const cv::Size half(g.cols / 2, g.rows / 2);
     const cv::Rect even(0, 0, half.width * 2, half.height * 2);
     cv::resize(g(even), g, half, 0, 0, cv::INTER_AREA);
-    if (!d.empty())
+    if (!small_dots.empty())
     {
-      cv::resize(d(even), d, half, 0, 0, cv::INTER_AREA);
+      cv::resize(small_dots(even), small_dots, half, 0, 0, cv::INTER_AREA);
     }
     scale *= 0.5;
   }
@@ -34,7 +34,7 @@ TextureMap textureMap(const cv::Mat& gray, const cv::Mat& dots, double spacing)
   else
   {
     // Any dot pixel makes a small pixel invalid, and a ring of 0.2 spacings round it (the dots' halos).
-    cv::compare(d, 0, valid, cv::CMP_EQ);
+    cv::compare(small_dots, 0, valid, cv::CMP_EQ);
     const int ring = std::max(1, static_cast<int>(std::lround(0.2 * spacing * scale)));
     cv::erode(valid, valid, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * ring + 1, 2 * ring + 1)));
   }
@@ -52,6 +52,9 @@ TextureMap textureMap(const cv::Mat& gray, const cv::Mat& dots, double spacing)
   const int border = box / 2;
   TextureMap out;
   out.detail = cv::Mat(g.size(), CV_32F, cv::Scalar(-1.0f));
+  out.brightness = cv::mean(g)[0];
+  double sum = 0.0;
+  int n = 0;
   for (int y = border; y < g.rows - border; ++y)
   {
     const uint8_t* ok = valid.ptr<uint8_t>(y);
@@ -64,40 +67,41 @@ TextureMap textureMap(const cv::Mat& gray, const cv::Mat& dots, double spacing)
       {
         const float detail = f[x] - c[x][0] / c[x][1];
         d[x] = detail * detail;
-      }
-    }
-  }
-  out.brightness = cv::mean(g)[0];
-  return out;
-}
-
-double TextureMap::rms(const cv::Mat& region, bool inside, int* count) const
-{
-  double sum = 0.0;
-  int n = 0;
-  for (int y = 0; y < detail.rows; ++y)
-  {
-    const float* d = detail.ptr<float>(y);
-    const uint8_t* in = region.empty() ? nullptr : region.ptr<uint8_t>(y);
-    for (int x = 0; x < detail.cols; ++x)
-    {
-      if (d[x] >= 0 && (!in || (in[x] != 0) == inside))
-      {
         sum += d[x];
         ++n;
       }
     }
   }
-  if (count)
-  {
-    *count = n;
-  }
-  return n > 0 && brightness > 1.0 ? std::sqrt(sum / n) / brightness : 0.0;
+  out.texture = n > 0 && out.brightness > 1.0 ? std::sqrt(sum / n) / out.brightness : 0.0;
+  return out;
 }
 
-double gelTexture(const cv::Mat& gray, const cv::Mat& dots, double spacing)
+RegionTexture TextureMap::split(const cv::Mat& region) const
 {
-  return textureMap(gray, dots, spacing).rms();
+  double sum[2] = { 0.0, 0.0 };
+  int n[2] = { 0, 0 };
+  for (int y = 0; y < detail.rows; ++y)
+  {
+    const float* d = detail.ptr<float>(y);
+    const uint8_t* in = region.ptr<uint8_t>(y);
+    for (int x = 0; x < detail.cols; ++x)
+    {
+      if (d[x] >= 0)
+      {
+        const int k = in[x] != 0 ? 0 : 1;
+        sum[k] += d[x];
+        ++n[k];
+      }
+    }
+  }
+  const auto rms = [this](double s, int count)
+  { return count > 0 && brightness > 1.0 ? std::sqrt(s / count) / brightness : 0.0; };
+  RegionTexture out;
+  out.inside = rms(sum[0], n[0]);
+  out.outside = rms(sum[1], n[1]);
+  out.inside_pixels = n[0];
+  out.outside_pixels = n[1];
+  return out;
 }
 
 EdgeDirection edgeDirection(const cv::Mat& map, const cv::Mat& mask, const cv::Mat& valid)

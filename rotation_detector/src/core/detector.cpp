@@ -160,7 +160,7 @@ void RotationDetector::forgetReference()
   reference_sum_.release();
   reference_.release();
   reference_grays_.clear();
-  reference_texture_ = 0.0;
+  reference_texture_ = TextureMap();
   markers_.forget();
   tracker_ = MarkerTracker();
   contact_run_ = release_run_ = contact_frame_count_ = onset_run_ = free_run_ = 0;
@@ -175,8 +175,8 @@ void RotationDetector::fillReference(Result& r) const
   r.reference_error = reference_error_;
   r.reference_detail = reference_detail_;
   r.reference_refusals = reference_refusals_;
-  r.reference_texture = reference_texture_;
-  r.reference_in_contact = config_.free_gel_texture > 0 && reference_texture_ > config_.free_gel_texture;
+  r.reference_texture = reference_texture_.texture;
+  r.reference_in_contact = config_.free_gel_texture > 0 && reference_texture_.texture > config_.free_gel_texture;
   r.reference_retakes = reference_retakes_;
   r.reference_note = reference_note_;
 }
@@ -190,23 +190,21 @@ bool RotationDetector::freerThanReference(const TextureMap& now) const
   cv::Mat region;
   cv::resize(contact_.mask(), region, now.detail.size(), 0, 0, cv::INTER_AREA);
   cv::compare(region, 127, region, cv::CMP_GT);
-  int inside = 0, outside = 0;
-  const double now_in = now.rms(region, true, &inside), now_out = now.rms(region, false, &outside);
-  const double ref_in = reference_texture_map_.rms(region, true), ref_out = reference_texture_map_.rms(region, false);
-  if (inside < 20 || now_in <= 0 || ref_in <= 0)
+  const RegionTexture a = now.split(region), b = reference_texture_.split(region);
+  if (a.inside_pixels < 20 || a.inside <= 0 || b.inside <= 0)
   {
     return false;
   }
-  if (outside < 0.15 * (inside + outside) || now_out <= 0 || ref_out <= 0)
+  if (a.outside_pixels < 0.15 * (a.inside_pixels + a.outside_pixels) || a.outside <= 0 || b.outside <= 0)
   {
     // The change covers (nearly) all of the gel: the whole frames, the free gel's level unknown.
-    return now.rms() < config_.free_gel_ratio * reference_texture_;
+    return now.texture < config_.free_gel_ratio * reference_texture_.texture;
   }
   // Where the frame differs from the reference, which of the two looks like the free gel around it (the same in
   // both)? A contact on a free reference: the frame deviates there. A reference that held a contact now gone: the
   // reference deviates, by more than 1 / free_gel_ratio beyond the frame, either way (a textured or a smooth object).
-  const double free_level = std::sqrt(now_out * ref_out);
-  const double now_off = std::abs(std::log(now_in / free_level)), ref_off = std::abs(std::log(ref_in / free_level));
+  const double free_level = std::sqrt(a.outside * b.outside);
+  const double now_off = std::abs(std::log(a.inside / free_level)), ref_off = std::abs(std::log(b.inside / free_level));
   return ref_off - now_off > -std::log(config_.free_gel_ratio);
 }
 
@@ -217,13 +215,14 @@ bool RotationDetector::retakeIfFreed(Result& r, const TextureMap& now)
   {
     return false;
   }
-  // The gel is clearly smoother than the reference, and stays so: what the reference held was a contact (a recording
-  // or a reset that started in contact), now gone. Everything measured against it is void; a clean one is taken.
+  // Where they differ, the frame has looked like the free gel and the reference not, for some frames: what the
+  // reference held was a contact (a recording or a reset that started in contact), now gone. Everything measured
+  // against it is void; a clean one is taken.
   char text[300];
   std::snprintf(text, sizeof(text),
-                "frame %lld: the gel came free (texture %.4f, under %.2f x the reference's %.4f for %d frames): the "
-                "reference held a contact, retaken",
-                static_cast<long long>(r.frame), r.gel_texture, config_.free_gel_ratio, reference_texture_, free_run_);
+                "frame %lld: the gel came free where it differed from the reference for %d frames (texture %.4f, the "
+                "reference's %.4f): the reference held a contact, retaken",
+                static_cast<long long>(r.frame), free_run_, r.gel_texture, reference_texture_.texture);
   reference_note_ = text;
   ++reference_retakes_;
   const double texture = r.gel_texture;
@@ -270,7 +269,7 @@ Result RotationDetector::process(const cv::Mat& image, double stamp)
   if (config_.free_gel_ratio > 0)
   {
     const TextureMap texture = textureMap(gray, dots_, markers_.spacing());
-    r.gel_texture = texture.rms();
+    r.gel_texture = texture.texture;
     if (retakeIfFreed(r, texture))
     {
       last_ = r;
@@ -469,8 +468,7 @@ void RotationDetector::takeReference(double stamp)
     ++reference_refusals_;
     return;
   }
-  reference_texture_map_ = textureMap(gray, reference_dots_, markers_.spacing());
-  reference_texture_ = reference_texture_map_.rms();
+  reference_texture_ = textureMap(gray, reference_dots_, markers_.spacing());
   cv::dilate(reference_dots_, reference_dots_, cv::Mat(), cv::Point(-1, -1), 2);
   tracker_.reset(blobs);
   contact_.resetNoise();
