@@ -54,7 +54,8 @@ def make_grasp(out_dir, index, sensor, kind, seed, hard=False):
     """Simulates one grasp into `out_dir`/grasp_NNNN.bag; returns its labels entry. With `hard`, the phenomena of
     episode.HARDER too, from a stream of their own (the rest of the grasp is the default set's)."""
     rng = np.random.default_rng(seed)
-    harder = np.random.default_rng([seed, 16]) if hard else None
+    # Two streams: the phenomena added to the harder set later draw apart, so the first ones draw as before.
+    harder = (np.random.default_rng([seed, 16]), np.random.default_rng([seed, 16, 2])) if hard else None
     scenario = episode.sample_scenario(rng, sensor, kind, harder=harder)
     name = 'grasp_%04d.bag' % index
     fps = scenario.sensor_config().fps

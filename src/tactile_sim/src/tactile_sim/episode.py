@@ -20,7 +20,7 @@ ONSET_ANGLE = math.radians(0.5)
 SLIP_THRESHOLD = 0.0005  # m
 KINDS = ('stable', 'rotational', 'translational')
 # The harder set's phenomena (make_dataset --hard) and the share of grasps that get each.
-HARDER = {'few_markers': 0.2, 'start_in_contact': 0.2}
+HARDER = {'few_markers': 0.2, 'start_in_contact': 0.2, 'moving_outline': 0.2, 'rim_adhesion': 0.25}
 
 
 @dataclass
@@ -124,7 +124,7 @@ def simulate(scenario, render=True):
                        object_angle=scenario.axis_sign * state.object_angle,
                        gel_shift=tuple(down * state.gel_shear * px_per_m),
                        object_shift=tuple(down * (state.gel_shear + state.slip_translation) * px_per_m),
-                       load=state.load_fraction, phase=phase)
+                       load=state.load_fraction, phase=phase, sweep=lift / scenario.timeline.lift_height)
         if render:
             image, truth = renderer.render(c if press > 0 else None, gel)
         else:
@@ -156,8 +156,9 @@ def label(gel_states, physics_states):
 
 def sample_scenario(rng, sensor='mini', kind=None, tries=60, harder=None):
     """Draws a scenario; with `kind`, one whose physics gives that class (rejection on the physics alone). With
-    `harder` (a numpy Generator of its own), the phenomena of HARDER are drawn from it, so that everything else is
-    drawn as for the default set."""
+    `harder`, the phenomena of HARDER are drawn from it, so that everything else is drawn as for the default set:
+    a numpy Generator of its own, or two (few_markers and start_in_contact from the first, the phenomena added
+    since from the second, so that those two draw as in the sets made before)."""
     if kind is not None and kind not in KINDS:
         raise ValueError('kind is %r; it must be one of %s' % (kind, ', '.join(KINDS)))
     for _ in range(tries):
@@ -173,8 +174,9 @@ def sample_scenario(rng, sensor='mini', kind=None, tries=60, harder=None):
     raise RuntimeError('no %s scenario found in %d draws' % (kind, tries))
 
 
-def _harden(rng, scenario):
+def _harden(streams, scenario):
     """Adds HARDER's phenomena to a drawn scenario, each with its share."""
+    rng, more = streams if isinstance(streams, (tuple, list)) else (streams, streams)
     spacing = scenario.sensor_config().grid_spacing()
     scenario.harder = []
     if rng.uniform() < HARDER['few_markers']:
@@ -190,6 +192,19 @@ def _harden(rng, scenario):
         t.pre_touch = rng.uniform(0.2, 0.8)
         t.approach = max(t.approach, rng.uniform(0.5, 0.8))
         scenario.harder.append('start_in_contact')
+    if more.uniform() < HARDER['moving_outline']:
+        # The outline moves over the gel during the lift while the object does not (a mat peeling off, an edge
+        # rolling): up to a spacing and a half across, turning up to 12 deg either way.
+        c = scenario.contact
+        direction = more.uniform(0.0, 2.0 * math.pi)
+        distance = more.uniform(0.3, 1.5) * spacing
+        c.sweep_shift = (distance * math.cos(direction), distance * math.sin(direction))
+        c.sweep_turn = more.uniform(-1.0, 1.0) * math.radians(12.0)
+        scenario.harder.append('moving_outline')
+    if more.uniform() < HARDER['rim_adhesion']:
+        # The rim's gel sticks to the object where it slips past the gel (only seen when it slips).
+        scenario.contact.adhesion = more.uniform(0.2, 0.7)
+        scenario.harder.append('rim_adhesion')
 
 
 def _physics_only(scenario):

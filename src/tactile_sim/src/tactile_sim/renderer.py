@@ -91,6 +91,13 @@ class Contact:
     shape: str = 'rect'              # 'rect' (flat face), 'ellipse' (rounded), 'strip' (edge or cylinder)
     depth: float = 0.6               # mm, full indentation
     texture_seed: int = 0
+    # A moving outline (a mat peeling off, an edge sweeping across): at GelState.sweep = 1 the contact's outline has
+    # moved by this much and turned by this much over the gel, while the object (its texture) has not.
+    sweep_shift: tuple = (0.0, 0.0)  # px
+    sweep_turn: float = 0.0          # rad
+    # Rim adhesion: the share of the object's motion beyond the gel's (rotational or translational slip) that the
+    # markers at the contact's rim follow, as the gel there sticks to the slipping object; 0..1.
+    adhesion: float = 0.0
 
 
 @dataclass
@@ -104,6 +111,7 @@ class GelState:
     gel_shift: tuple = (0.0, 0.0)    # px, elastic shear of the stick region
     object_shift: tuple = (0.0, 0.0)  # px, shift of the imprint (shear plus translational slip)
     load: float = 0.0                # 0..1, share of the weight carried (drives breathing)
+    sweep: float = 0.0               # 0..1, how far the outline has moved (Contact.sweep_shift, sweep_turn)
     phase: str = 'no_contact'
 
 
@@ -193,21 +201,31 @@ class GelSightRenderer:
         # Flat faces and edges: a superellipse, nearly a rectangle with rounded corners.
         return (np.abs(x) ** 8 + np.abs(y) ** 8) ** 0.125
 
+    @staticmethod
+    def outline(contact, state):
+        """(centre, axis angle) of the contact's outline on the gel in this frame, before the object's own motion:
+        the contact's, moved by its sweep."""
+        center = np.asarray(contact.center, float) + state.sweep * np.asarray(contact.sweep_shift, float)
+        return center, contact.axis_angle + state.sweep * contact.sweep_turn
+
     def marker_positions(self, contact, state):
         """Where the markers are in this frame (the truth), from the reference grid."""
         p = self.reference
         if contact is None or state.press <= 0.0:
             return p.copy(), np.zeros(len(p), bool)
         e = self.effects
+        # The gel turns about the grasp point; what is pressed is the outline's inside, wherever it has swept to.
         center = np.asarray(contact.center, float)
-        rho = self._norm_radius(p, center, contact.axis_angle, contact.half_length, contact.half_width, contact.shape)
+        outline_center, outline_angle = self.outline(contact, state)
+        rho = self._norm_radius(p, outline_center, outline_angle, contact.half_length, contact.half_width,
+                                contact.shape)
         inside = rho <= 1.0
         u = np.zeros_like(p)
 
         if e.radial_press:
             # Spreading under the indentation: grows towards the rim, decays outside it.
             amplitude = state.press * contact.depth / self.config.mm_per_px * 0.12
-            radial = p - center
+            radial = p - outline_center
             norm = np.linalg.norm(radial, axis=1, keepdims=True)
             radial = np.divide(radial, norm, out=np.zeros_like(radial), where=norm > 1e-9)
             profile = np.where(inside, rho, np.exp(-(rho - 1.0) / 0.4))
@@ -215,27 +233,36 @@ class GelSightRenderer:
 
         # Rigid motion of the stick region about the centre of rotation, weighted towards the rim and outside.
         weight = np.ones(len(p))
+        stick = 0.65
+        rim = np.clip((rho - stick) / (1.0 - stick), 0.0, 1.0)
         if e.rim_lag:
-            stick = 0.65
             lag = 0.35
-            rim = np.clip((rho - stick) / (1.0 - stick), 0.0, 1.0)
             weight = np.where(inside, 1.0 - lag * rim, 1.0 - lag)
         outside_weight = weight * (np.exp(-(rho - 1.0) / 0.35) if e.outside_decay else 0.0)
         weight = np.where(inside, weight, outside_weight)
         moved = (p - center) @ _rotation(state.gel_angle).T + center + np.asarray(state.gel_shift, float)
         u += weight[:, None] * (moved - p)
+        if contact.adhesion > 0.0:
+            # The rim sticks to the object where it slips on past the gel: the rim's markers follow part of that.
+            carried = (p - center) @ _rotation(state.object_angle).T + center + np.asarray(state.object_shift, float)
+            share = np.where(inside, contact.adhesion * rim, 0.0)
+            u += share[:, None] * (carried - moved)
         return p + u, inside
 
     def imprint(self, contact, state):
         """The imprint's normalised radius over its bounding box: (rho, (x0, y0, x1, y1)), or None.
 
-        The imprint is the contact turned by the object's angle and shifted with it (not with the gel).
+        The imprint is the contact's outline (moved by its sweep) turned by the object's angle and shifted with it
+        (not with the gel).
         """
         if contact is None or state.press <= 0.0:
             return None
         c = self.config
-        center = np.asarray(contact.center, float) + np.asarray(state.object_shift, float)
-        angle = contact.axis_angle + state.object_angle
+        center, angle = self.outline(contact, state)
+        # The object turns about the grasp point and carries the outline with it.
+        grasp = np.asarray(contact.center, float)
+        center = grasp + _rotation(state.object_angle) @ (center - grasp) + np.asarray(state.object_shift, float)
+        angle = angle + state.object_angle
         ext_x = abs(contact.half_length * math.cos(angle)) + abs(contact.half_width * math.sin(angle)) + 4
         ext_y = abs(contact.half_length * math.sin(angle)) + abs(contact.half_width * math.cos(angle)) + 4
         x0, x1 = max(0, int(center[0] - ext_x)), min(c.width, int(center[0] + ext_x) + 2)

@@ -5,6 +5,7 @@ import os
 import shutil
 import tempfile
 import unittest
+from dataclasses import replace
 
 import numpy as np
 import rosbag
@@ -65,14 +66,36 @@ class EpisodeTest(unittest.TestCase):
             self.assertEqual(scenario.obj, plain.obj)
             self.assertEqual(scenario.offset, plain.offset)
             spacing = scenario.sensor_config().grid_spacing()
+            c = scenario.contact
             if 'few_markers' in scenario.harder:
-                self.assertLessEqual(scenario.contact.half_length, 1.3 * spacing)
-                self.assertLessEqual(scenario.contact.half_width, 0.9 * spacing)
+                self.assertLessEqual(c.half_length, 1.3 * spacing)
+                self.assertLessEqual(c.half_width, 0.9 * spacing)
             else:
-                self.assertEqual(scenario.contact, plain.contact)
+                self.assertEqual(replace(c, sweep_shift=(0.0, 0.0), sweep_turn=0.0, adhesion=0.0), plain.contact)
             self.assertEqual(scenario.timeline.pre_touch > 0, 'start_in_contact' in scenario.harder)
+            self.assertEqual(c.sweep_shift != (0.0, 0.0), 'moving_outline' in scenario.harder)
+            self.assertLessEqual(math.hypot(*c.sweep_shift), 1.5 * spacing)
+            self.assertLessEqual(abs(c.sweep_turn), math.radians(12))
+            self.assertEqual(0.2 <= c.adhesion <= 0.7, 'rim_adhesion' in scenario.harder)
         self.assertEqual(seen, set(episode.HARDER))
         self.assertEqual(plain.harder, [])
+        # The phenomena added since draw from a second stream: the first ones draw as they did with one.
+        first = np.random.default_rng([3, 16])
+        both = (np.random.default_rng([3, 16]), np.random.default_rng([3, 16, 2]))
+        one = episode.sample_scenario(np.random.default_rng(7), 'mini', None, harder=first)
+        two = episode.sample_scenario(np.random.default_rng(7), 'mini', None, harder=both)
+        self.assertEqual(one.timeline, two.timeline)
+        self.assertEqual((one.contact.half_length, one.contact.half_width),
+                         (two.contact.half_length, two.contact.half_width))
+
+    def test_the_outline_sweeps_over_the_lift(self):
+        scenario = episode.sample_scenario(np.random.default_rng(5), 'mini', 'rotational')
+        scenario.contact.sweep_shift = (10.0, 0.0)
+        gels, _ = episode._physics_only(scenario)
+        sweeps = [g.sweep for g in gels]
+        self.assertTrue(all(g.sweep == 0.0 for g in gels if g.phase in ('no_contact', 'press', 'settle')))
+        self.assertEqual(sweeps[-1], 1.0)
+        self.assertTrue(all(b >= a for a, b in zip(sweeps, sweeps[1:])))
 
 
 class DatasetTest(unittest.TestCase):

@@ -109,6 +109,53 @@ class EffectsTest(unittest.TestCase):
                                       seed=1).marker_positions(contact, GelState(press=1.0, gel_angle=angle))
         self.assertTrue(np.allclose(lagless[rho > 1.0], renderer.reference[rho > 1.0]))
 
+    def test_a_moving_outline_moves_the_imprint_not_the_object(self):
+        contact = Contact(center=(160, 120), half_length=90, half_width=30, sweep_shift=(20.0, -8.0),
+                          sweep_turn=math.radians(10))
+        renderer = GelSightRenderer(PRESETS['mini'], Effects(noise=False, flicker=False, compression=False), seed=1)
+
+        def mask_pose(sweep):
+            _, truth = renderer.render(contact, GelState(press=1.0, sweep=sweep))
+            ys, xs = np.nonzero(truth.contact_mask)
+            cov = np.cov(np.stack([xs, ys]))
+            w, v = np.linalg.eigh(cov)
+            axis = v[:, np.argmax(w)]
+            return np.array([xs.mean(), ys.mean()]), math.atan2(axis[1], axis[0]) % math.pi, truth
+
+        c0, a0, t0 = mask_pose(0.0)
+        c1, a1, t1 = mask_pose(1.0)
+        np.testing.assert_allclose(c1 - c0, (20.0, -8.0), atol=0.6)
+        self.assertAlmostEqual(a1 - a0, math.radians(10), delta=math.radians(0.5))
+        # Nothing turns: the truth's angles stay 0, and markers inside the new outline are pressed outwards from it.
+        self.assertEqual(t1.object_angle, 0.0)
+        self.assertNotEqual(t0.in_contact.tolist(), t1.in_contact.tolist())
+        half = mask_pose(0.5)[0]
+        np.testing.assert_allclose(half - c0, (10.0, -4.0), atol=0.6)
+
+    def test_rim_adhesion_drags_the_rim_with_a_slipping_object(self):
+        contact = Contact(center=(160, 120), half_length=75, half_width=45, shape='ellipse')
+        slipping = GelState(press=1.0, gel_angle=math.radians(8), object_angle=math.radians(20))
+        renderer = GelSightRenderer(PRESETS['mini'], Effects(radial_press=False), seed=1)
+        plain, _ = renderer.marker_positions(contact, slipping)
+        sticky, _ = renderer.marker_positions(replace(contact, adhesion=0.5), slipping)
+        rho = renderer._norm_radius(renderer.reference, contact.center, 0.0, 75, 45, 'ellipse')
+        c = np.array(contact.center)
+
+        def turn(points):
+            d0, d1 = renderer.reference - c, points - c
+            return (np.arctan2(d1[:, 1], d1[:, 0]) - np.arctan2(d0[:, 1], d0[:, 0]) + math.pi) % (2 * math.pi) - math.pi
+
+        rim, stick = (rho > 0.8) & (rho <= 1.0), rho < 0.6
+        self.assertTrue(rim.any() and stick.any())
+        # The stick region is untouched; the rim turns further, towards the object, by up to the adhesion's share.
+        np.testing.assert_allclose(sticky[stick], plain[stick])
+        self.assertTrue(np.all(turn(sticky)[rim] > turn(plain)[rim] + math.radians(2)))
+        self.assertTrue(np.all(turn(sticky)[rim] < math.radians(20)))
+        # Without slip (the object turning with the gel) adhesion changes nothing.
+        held = GelState(press=1.0, gel_angle=math.radians(8), object_angle=math.radians(8))
+        np.testing.assert_allclose(renderer.marker_positions(replace(contact, adhesion=0.5), held)[0],
+                                   renderer.marker_positions(contact, held)[0])
+
     def test_pressing_spreads_markers_outwards_only(self):
         markers, inside = self.positions(Effects(), GelState(press=1.0))
         renderer = GelSightRenderer(PRESETS['mini'], seed=1)
