@@ -22,6 +22,10 @@ settling below the threshold) the lift goes on at ``creep_factor`` x its speed f
 its speed, without further prediction: a crossing while creeping stops it with a small overshoot.
 ``stop_lead`` 0: stop only on a frame past the threshold.
 
+A contact being lost while the object is up (LIFT, HOLD: the detector's LOSING_CONTACT, or NO_CONTACT, for
+``contact_loss_time``) is no rotation to regrasp from: the object slides out of the fingers. The arm stops and the
+goal ends aborted (`ContactLost`, naming the force to raise) as after a fault, below.
+
 Safety: a preemption, a driver error (`ArmError`, `GripperError`, `DetectorError`), a driver lost (`DriverLost`:
 the arm, the gripper or the tactile stream stops answering, in any phase, looked at every ``POLL_PERIOD`` and
 during every gripper call) or any exception stops the arm, lowers an object that is up back to the grasp
@@ -91,6 +95,11 @@ class GripperError(RegraspError):
 
 class DetectorError(RegraspError):
     pass
+
+
+class ContactLost(RegraspError):
+    """The object left the fingers while up: the detector said LOSING_CONTACT (or NO_CONTACT) for
+    ``contact_loss_time`` in LIFT or HOLD (it slides out: too little force for its weight, or a grasp on its rim)."""
 
 
 class DriverLost(RegraspError):
@@ -174,6 +183,7 @@ class Settings:
     creep_factor: float = 0.2     # lift speed after a predicted stop that did not cross, x lift_speed ...
     creep_distance: float = 0.01  # ... for this far (m), then lift_speed again
     placed_tolerance: float = 0.003  # m above the grasp pose at which a held object still counts as on the table
+    contact_loss_time: float = 0.2  # s of a contact being lost while up (LIFT, HOLD) before it is put back
     driver_start_timeout: float = 2.0  # s a goal waits at its start for the drivers to be alive before refusing
     min_object_length: float = 0.02  # m, goals (or measurements) outside [min, max] are refused
     max_object_length: float = 1.0
@@ -189,7 +199,7 @@ class Settings:
                     'min_object_length', 'max_object_length')
         non_negative = ('approach_height', 'extra_lift', 'first_hold', 'final_hold', 'finger_margin', 'censored_ratio',
                         'placed_tolerance', 'driver_start_timeout', 'stop_lead', 'judge_time', 'success_margin',
-                        'creep_distance')
+                        'creep_distance', 'contact_loss_time')
         for name in positive:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -377,6 +387,7 @@ class RegraspEpisode(object):
         self.marginal = False
         self.predict = s.stop_lead > 0
         self.track = []
+        self.loss_since = None   # time of the first frame of a contact being lost while up
         self.grasp = grasp = self._grasp_pose(target)
         above = geometry.approach_pose(grasp, s.approach_height)
         try:
@@ -544,6 +555,7 @@ class RegraspEpisode(object):
             self.peak = frame.angle
         if publish:
             self._feedback()
+        self._watch_contact(frame)
         if self._is_unstable(frame, target):
             self.arm.stop()
             self.marginal = self.phase == 'HOLD' and abs(frame.angle) < target.rotation_threshold
@@ -561,6 +573,27 @@ class RegraspEpisode(object):
                          'lift before the crossing'
                          % (self.attempt, math.degrees(predicted), self.s.stop_lead, math.degrees(frame.angle)))
                 raise _PredictedStop()
+
+    def _watch_contact(self, frame):
+        """Raises ContactLost when the contact has been lost (or gone) for contact_loss_time while the object is up;
+        the goal then ends as after a fault: the object lowered back to the table, the gripper opened."""
+        lost = frame.state in (LOSING_CONTACT, NO_CONTACT) and frame.referenced
+        if not lost or self.phase not in ('LIFT', 'HOLD'):
+            self.loss_since = None
+            return
+        if self.loss_since is None:
+            self.loss_since = frame.time
+        if frame.time - self.loss_since < self.s.contact_loss_time:
+            return
+        self.arm.stop()
+        height = self._height()
+        raise ContactLost(
+            'contact lost in %s of attempt %d: the tactile sensor reports %s for %.2f s (contact_loss_time %.2f s)%s; '
+            'the object slides out of the fingers, not rotating: grasp with more force (force %.1f N) or check the '
+            'grasp is on the object' % (
+                self.phase, self.attempt, 'LOSING_CONTACT' if frame.state == LOSING_CONTACT else 'NO_CONTACT',
+                frame.time - self.loss_since, self.s.contact_loss_time,
+                ', %.0f mm up' % (1000 * height) if height is not None else '', self.s.force))
 
     def _predicted(self, frame, target):
         """The angle stop_lead s ahead from the turn rate of the last frames (None: too few, or not turning away

@@ -119,6 +119,7 @@ def read_settings():
         reset_timeout=_number('reset_timeout', d.reset_timeout, 0.0, 60.0, low_open=True),
         blackout_timeout=_number('blackout_timeout', d.blackout_timeout, 0.0, 10.0, low_open=True),
         placed_tolerance=_number('placed_tolerance', d.placed_tolerance, 0.0, 0.05),
+        contact_loss_time=_number('contact_loss_time', d.contact_loss_time, 0.0, 5.0),
         driver_start_timeout=_number('driver_start_timeout', d.driver_start_timeout, 0.0, 60.0),
         min_object_length=_number('min_object_length', d.min_object_length, 0.0, 2.0, low_open=True),
         max_object_length=_number('max_object_length', d.max_object_length, 0.0, 2.0, low_open=True),

@@ -194,12 +194,15 @@ class FakeDetector(object):
     """Frames at 25 Hz from a scripted world: the angle is slope * (cog - s) * sign once lifted N frames."""
 
     def __init__(self, clock, arm, gripper, cog=0.0, slope=2.5, onset_frames=5, sensor_sign=1, blackout_at=None,
-                 never_stable=False, ramp=0.0):
+                 never_stable=False, ramp=0.0, lose_contact_at=None, loss_frames=None):
         self.clock, self.arm, self.gripper = clock, arm, gripper
         self.cog, self.slope, self.onset_frames, self.sensor_sign = cog, slope, onset_frames, sensor_sign
         self.blackout_at = blackout_at     # lift (m) from which no frames come
         self.never_stable = never_stable
         self.ramp = ramp                   # m of lift over which the angle grows to its full value (0: a step)
+        self.lose_contact_at = lose_contact_at  # m of lift from which the contact is lost (LOSING_CONTACT) ...
+        self.loss_frames = loss_frames          # ... for this many frames (None: for good)
+        self.lost_frames = 0
         self.seq = 0
         self.last_time = clock.t
         self.frames = []
@@ -242,6 +245,11 @@ class FakeDetector(object):
                     angle *= min(1.0, (self.arm.tcp_z() - self.contact_z) / self.ramp)
                 if abs(angle) > 0.005:
                     state = ep.ROTATING
+            lifted = self.arm.tcp_z() - self.contact_z
+            if self.lose_contact_at is not None and lifted >= self.lose_contact_at and (
+                    self.loss_frames is None or self.lost_frames < self.loss_frames):
+                self.lost_frames += 1
+                state = ep.LOSING_CONTACT
         else:
             self.contact_z = None
             self.lift_frames = 0
@@ -334,7 +342,7 @@ class SettingsTest(unittest.TestCase):
         ep.Settings().validate()
         for kw, name in ((dict(lift_speed=0.0), 'lift_speed'), (dict(policy='magic'), 'policy'),
                          (dict(max_attempts=0), 'max_attempts'), (dict(open_width=200.0), 'open_width'),
-                         (dict(first_hold=-1.0), 'first_hold')):
+                         (dict(first_hold=-1.0), 'first_hold'), (dict(contact_loss_time=-0.1), 'contact_loss_time')):
             with self.assertRaises(ValueError) as ctx:
                 ep.Settings(**kw).validate()
             self.assertIn(name, str(ctx.exception))
@@ -576,6 +584,37 @@ class EpisodeTest(unittest.TestCase):
         last = rig.detector.frames[-1].time
         self.assertLess(stop_time - last, 0.5 + 0.02)
         self.assertGreaterEqual(stop_time - last, 0.5)
+
+    def test_a_contact_lost_while_up_stops_lowers_opens_and_aborts(self):
+        rig = Rig(cog=0.0, lose_contact_at=0.01)
+        out = rig.run()
+        self.assertEqual(out.status, ep.ABORTED, out.message)
+        self.assertIn('contact lost in LIFT of attempt 1', out.message)
+        self.assertIn('more force', out.message)
+        self.assertIn('object lowered', out.message)
+        self.assertEqual(out.attempts, 1)
+        self.assertAlmostEqual(rig.gripper.release_z[-1], rig.grasp_z(), places=6)
+        self.assertFalse(rig.gripper.holding)
+        # The stop comes contact_loss_time after the first such frame, within a frame.
+        first = next(f.time for f in rig.detector.frames if f.state == ep.LOSING_CONTACT)
+        stop_time, stop_z = rig.arm.stops[0]
+        self.assertGreaterEqual(stop_time - first, 0.2 - 1e-9)
+        self.assertLess(stop_time - first, 0.2 + FRAME + 1e-9)
+        self.assertLess(stop_z, rig.grasp_z() + 0.05)
+
+    def test_a_short_dip_of_the_contact_is_ignored(self):
+        for phase_lift in (0.01, 0.055):   # in the lift, and in the extra lift after the first hold
+            rig = Rig(cog=0.0, lose_contact_at=phase_lift, loss_frames=4)   # 0.16 s < contact_loss_time
+            out = rig.run()
+            self.assertEqual(out.status, ep.SUCCEEDED, out.message)
+            self.assertEqual(rig.detector.lost_frames, 4)
+            self.assertTrue(rig.gripper.holding)
+
+    def test_a_contact_lost_on_the_table_is_left_to_settle(self):
+        # Before the lift a lost contact is the grasp settling (or the settle timeout's to judge), never a stop.
+        rig = Rig(cog=0.0, lose_contact_at=-1.0, loss_frames=6)
+        out = rig.run()
+        self.assertEqual(out.status, ep.SUCCEEDED, out.message)
 
     def test_no_stable_contact_times_out(self):
         rig = Rig(cog=0.0, never_stable=True)
