@@ -100,6 +100,9 @@ struct DetectorConfig
   double slip_margin = 2.0 * M_PI / 180.0;          ///< contour turning this much beyond the markers: rotational slip
   double slip_check_angle = 2.0 * M_PI / 180.0;     ///< markers' |angle| from which the imprint is checked for slip
   double min_imprint_quality = 0.5;                 ///< correlation of the imprint with the stable one to use it
+  /// Result::imprint_drift (marker spacings) above which the imprint is the outline moving over the gel (a mat
+  /// peeling off, an edge rolling), not the object turning: not fused with the markers, never rotational slip.
+  double imprint_max_drift = 0.2;
   double stick_depth = 1.0;  ///< spacings inside the contact's rim from which a marker counts fully (rim lags)
   double outlier = 0.12;     ///< share of the spacing beyond which a marker is down-weighted
   // A contact being lost (release, lift-off, the object sliding out) is not measured: kLosingContact.
@@ -161,6 +164,9 @@ struct Result
   double imprint_angle = 0.0;
   double imprint_sigma = 0.0;    ///< standard deviation of imprint_angle from the registration
   double imprint_quality = 0.0;  ///< correlation of the imprint with the stable one, 0..1
+  /// How far (marker spacings) the imprint's centre is from where the markers' motion and the imprint's extra turn
+  /// about the contact's centre put it: an outline sweeping over the gel, not the object turning (0 = not measured).
+  double imprint_drift = 0.0;
   /// The contact map's edge direction (edgeDirection()): its turn since stable contact (rad, followed through
   /// +-90 deg frame by frame; held while the coherence is under 0.3) and this frame's coherence (0..1; 0 = not
   /// measured). Not used for the angle yet.
@@ -262,7 +268,9 @@ private:
   /// The rigid fit (or the paper's vote) of the contact markers: the angle and whether it counts as a rotation.
   void measureMarkers(Result& r, const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to,
                       const std::vector<double>& weights, const std::vector<cv::Point2d>& m0, double& angle,
-                      bool& rotation_seen) const;
+                      bool& rotation_seen, RigidFit& fit) const;
+  /// Result::imprint_drift of this frame, the markers' motion being @p fit (invalid: their mean shift).
+  double imprintDrift(const Result& r, const RigidFit& fit) const;
   /// The paper's onset: enough contact markers moved far enough or turned their direction.
   bool paperOnset(const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to,
                   const std::vector<cv::Point2d>& m0) const;

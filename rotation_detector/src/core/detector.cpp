@@ -116,6 +116,8 @@ std::string DetectorConfig::validate() const
     e << "paper_onset_fraction must be in (0, 1]";
   else if (min_contact_markers < 2)
     e << "min_contact_markers must be >= 2";
+  else if (!(imprint_max_drift > 0))
+    e << "imprint_max_drift must be > 0 marker spacings";
   else if (!(outlier > 0))
     e << "outlier must be > 0";
   else if (!(loss_area_fraction >= 0 && loss_area_fraction <= 0.8))
@@ -656,16 +658,39 @@ void RotationDetector::measure(Result& r, double stamp)
   const auto& tracks = tracker_.tracks();
   std::vector<cv::Point2d> from, to, m0;
   std::vector<double> weights;
-  for (size_t k = 0; k < contact_ids_.size(); ++k)
-  {
-    const Track& t = tracks[contact_ids_[k]];
-    if (t.found)
+  // A marker the contact has left (its outline moved on) no longer moves with the object: it is left out, unless
+  // fewer than two would remain.
+  const cv::Mat& mask = contact_.mask();
+  const auto touched = [&](const cv::Point2d& p) {
+    const int reach = 3;
+    for (const cv::Point d : { cv::Point(0, 0), cv::Point(reach, 0), cv::Point(-reach, 0), cv::Point(0, reach),
+                               cv::Point(0, -reach) })
     {
-      from.push_back(stable_positions_[contact_ids_[k]]);
-      to.push_back(t.position);
-      weights.push_back(contact_weights_[k]);
-      m0.push_back(t.reference);
+      const cv::Point q(cvRound(p.x) + d.x, cvRound(p.y) + d.y);
+      if (q.inside(cv::Rect(0, 0, mask.cols, mask.rows)) && mask.at<uint8_t>(q))
+        return true;
     }
+    return false;
+  };
+  for (const bool only_touched : { true, false })
+  {
+    from.clear();
+    to.clear();
+    weights.clear();
+    m0.clear();
+    for (size_t k = 0; k < contact_ids_.size(); ++k)
+    {
+      const Track& t = tracks[contact_ids_[k]];
+      if (t.found && (!only_touched || mask.empty() || touched(t.position)))
+      {
+        from.push_back(stable_positions_[contact_ids_[k]]);
+        to.push_back(t.position);
+        weights.push_back(contact_weights_[k]);
+        m0.push_back(t.reference);
+      }
+    }
+    if (from.size() >= 2)
+      break;
   }
   r.contact_markers = static_cast<int>(from.size());
   const TranslationFit shift = fitTranslation(from, to);
@@ -673,14 +698,15 @@ void RotationDetector::measure(Result& r, double stamp)
 
   double angle = 0.0;
   bool rotation_seen = false;
-  r.marker_angle = r.marker_sigma = r.imprint_angle = r.imprint_sigma = r.imprint_quality = 0.0;
+  r.marker_angle = r.marker_sigma = r.imprint_angle = r.imprint_sigma = r.imprint_quality = r.imprint_drift = 0.0;
+  RigidFit fit;
   // An imprint that is leaving (the object slides out, the contact shrinks) is LOSING_CONTACT, never measured here.
   const bool imprint = imprint_.track(contact_.small(), config_.min_imprint_quality, r.imprint_angle, r.imprint_sigma,
                                       r.imprint_quality);
   if (use_markers_ && r.contact_markers >= 2)
   {
     r.method = Method::kMarkers;
-    measureMarkers(r, from, to, weights, m0, angle, rotation_seen);
+    measureMarkers(r, from, to, weights, m0, angle, rotation_seen, fit);
   }
   else if (imprint)
   {
@@ -696,10 +722,16 @@ void RotationDetector::measure(Result& r, double stamp)
   {
     r.method = Method::kNone;
   }
-  if (r.method == Method::kMarkers && imprint)
+  if (imprint)
+  {
+    r.imprint_drift = imprintDrift(r, fit);
+  }
+  const bool objects = imprint && r.imprint_drift <= config_.imprint_max_drift;
+  if (r.method == Method::kMarkers && objects)
   {
     fuseImprint(r, angle);
   }
+
   decide(r, angle, rotation_seen, shift.magnitude >= config_.onset_translation * markers_.spacing(), stamp);
   measureEdge(r);
 }
@@ -724,11 +756,12 @@ void RotationDetector::measureEdge(Result& r)
 
 void RotationDetector::measureMarkers(Result& r, const std::vector<cv::Point2d>& from,
                                       const std::vector<cv::Point2d>& to, const std::vector<double>& weights,
-                                      const std::vector<cv::Point2d>& m0, double& angle, bool& rotation_seen) const
+                                      const std::vector<cv::Point2d>& m0, double& angle, bool& rotation_seen,
+                                      RigidFit& fit) const
 {
   if (config_.estimator == Estimator::kRigid)
   {
-    const RigidFit fit = fitRigid(from, to, weights, config_.outlier * markers_.spacing());
+    fit = fitRigid(from, to, weights, config_.outlier * markers_.spacing());
     angle = fit.angle;
     r.marker_angle = angle;
     r.marker_sigma = rigidAngleSigma(from, weights, fit);
@@ -768,6 +801,22 @@ bool RotationDetector::paperOnset(const std::vector<cv::Point2d>& from, const st
     over += hit ? 1 : 0;
   }
   return !from.empty() && over >= config_.paper_onset_fraction * from.size();
+}
+
+double RotationDetector::imprintDrift(const Result& r, const RigidFit& fit) const
+{
+  // The object turning under the gel turns about the grasp point, which the gel carries along: the imprint's centre
+  // moves as the markers move it, then turns by the imprint's extra angle about the contact's centre moved so.
+  const auto turn = [](const cv::Point2d& v, double a) {
+    return cv::Point2d(std::cos(a) * v.x - std::sin(a) * v.y, std::sin(a) * v.x + std::cos(a) * v.y);
+  };
+  const auto moved = [&](const cv::Point2d& x) {
+    return fit.valid ? turn(x - fit.centroid_from, fit.angle) + fit.centroid_from + fit.translation : x + r.translation;
+  };
+  const double extra = r.imprint_angle - (fit.valid ? fit.angle : 0.0);
+  const cv::Point2d pivot = moved(stable_centroid_);
+  const cv::Point2d expected = pivot + turn(moved(imprint_.startCentre()) - pivot, extra);
+  return cv::norm(imprint_.centre() - expected) / std::max(1.0, markers_.spacing());
 }
 
 void RotationDetector::fuseImprint(Result& r, double& angle) const

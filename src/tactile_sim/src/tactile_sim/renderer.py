@@ -267,7 +267,8 @@ class GelSightRenderer:
         ext_y = abs(contact.half_length * math.sin(angle)) + abs(contact.half_width * math.cos(angle)) + 4
         x0, x1 = max(0, int(center[0] - ext_x)), min(c.width, int(center[0] + ext_x) + 2)
         y0, y1 = max(0, int(center[1] - ext_y)), min(c.height, int(center[1] + ext_y) + 2)
-        if x0 >= x1 or y0 >= y1:
+        if x1 - x0 < 2 or y1 - y0 < 2:
+            # Out of the image, or a sliver at its border too thin to shade: nothing seen.
             return np.zeros((0, 0), np.float32), (0, 0, 0, 0)
         pts = np.stack([self._xx[y0:y1, x0:x1], self._yy[y0:y1, x0:x1]], axis=-1)
         rho = self._norm_radius(pts, center, angle, contact.half_length, contact.half_width, contact.shape)

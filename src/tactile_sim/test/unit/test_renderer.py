@@ -132,6 +132,15 @@ class EffectsTest(unittest.TestCase):
         half = mask_pose(0.5)[0]
         np.testing.assert_allclose(half - c0, (10.0, -4.0), atol=0.6)
 
+    def test_an_outline_swept_to_the_image_border_renders(self):
+        # Its box a sliver of one pixel at the border, or nothing at all: an image, with the markers, never a crash.
+        renderer = GelSightRenderer(PRESETS['mini'], seed=1)
+        for shift in (-215.5, -214.5, -400.0):   # the box 1 px, 2 px, none
+            contact = Contact(center=(160, 120), half_length=50, half_width=20, sweep_shift=(shift, 0.0))
+            image, truth = renderer.render(contact, GelState(press=1.0, sweep=1.0))
+            self.assertEqual(image.shape, (240, 320, 3))
+            self.assertLessEqual(np.count_nonzero(truth.contact_mask), 2 * 240)
+
     def test_rim_adhesion_drags_the_rim_with_a_slipping_object(self):
         contact = Contact(center=(160, 120), half_length=75, half_width=45, shape='ellipse')
         slipping = GelState(press=1.0, gel_angle=math.radians(8), object_angle=math.radians(20))
