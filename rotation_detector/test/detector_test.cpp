@@ -205,6 +205,45 @@ TEST(Detector, RotationalSlipFollowsTheImprint)
   EXPECT_NEAR(r.back().angle, 12.0 * kDeg, 1.0 * kDeg);
 }
 
+TEST(Detector, AnOutlineSweepingOverTheGelIsNotRotationalSlip)
+{
+  // The object (and the gel's dots with it) turns 3 deg; its outline moves on by 0.8 spacings across and 8 deg more
+  // over the gel, as a mat peeling off: that is no slip of the object under the gel.
+  Gel gel;
+  RotationDetector d;
+  const double spacing = 320 / 9.5;
+  const auto r = grasp(d, gel, 30,
+                       [&](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         const double f = std::min(1.0, k / 20.0);
+                         a = 3.0 * kDeg * std::min(1.0, k / 10.0);
+                         gel.outline_turn = 8.0 * kDeg * f;
+                         gel.outline_shift = cv::Point2d(0.0, 0.8 * spacing * f);
+                         s = {};
+                         sp = 0;
+                       });
+  EXPECT_EQ(r.back().method, Method::kMarkers);
+  EXPECT_GT(r.back().imprint_drift, 0.5);
+  EXPECT_NEAR(r.back().angle, 3.0 * kDeg, 0.5 * kDeg);
+  for (const Result& x : r)
+  {
+    EXPECT_FALSE(x.unstable) << "frame " << x.frame << " at " << x.angle / kDeg << " deg";
+  }
+  // The imprint turning on beyond the dots without such a shift is rotational slip, and still taken as such.
+  RotationDetector slip;
+  Gel turning;
+  turning.dot_share = 1.0 / 3.0;
+  const auto q = grasp(slip, turning, 20,
+                       [](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         a = 0.6 * kDeg * k;
+                         s = {};
+                         sp = 0;
+                       });
+  EXPECT_LT(q.back().imprint_drift, 0.2);
+  EXPECT_EQ(q.back().method, Method::kContour);
+}
+
 TEST(Detector, BadInputIsReportedAndDropped)
 {
   Gel gel;

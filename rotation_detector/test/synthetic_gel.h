@@ -37,6 +37,10 @@ public:
   /// The default contact (0.6 x 0.4 of the image, centred) scaled by @p scale about its centre.
   void scaleContact(double scale) { setContact(0.5 - 0.3 * scale, 0.5 - 0.2 * scale, 0.6 * scale, 0.4 * scale); }
   double dot_share = 1.0;
+  /// The outline moving over the gel on its own (a mat peeling off): the imprint's extra turn (rad) and shift (px),
+  /// which the dots do not follow.
+  double outline_turn = 0.0;
+  cv::Point2d outline_shift;
 
   cv::Mat frame(bool touching, double angle = 0.0, cv::Point2d shift = {}, double spread = 0.0, unsigned seed = 0)
   {
@@ -49,8 +53,9 @@ public:
     const cv::Point2d c(contact_.x + contact_.width / 2, contact_.y + contact_.height / 2);
     if (touching)
     {
-      cv::RotatedRect imprint(cv::Point2f(c.x + shift.x, c.y + shift.y), cv::Size2f(contact_.width, contact_.height),
-                              static_cast<float>(angle / kDeg));
+      const cv::Point2d at = c + shift + outline_shift;
+      cv::RotatedRect imprint(cv::Point2f(at.x, at.y), cv::Size2f(contact_.width, contact_.height),
+                              static_cast<float>((angle + outline_turn) / kDeg));
       cv::Point2f p[4];
       imprint.points(p);
       std::vector<cv::Point> poly(p, p + 4);

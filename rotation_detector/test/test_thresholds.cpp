@@ -35,7 +35,7 @@ TEST(Thresholds, DefaultsAreTheCoresDefaults)
   EXPECT_NEAR(from_table.slip_margin, core.slip_margin, 1e-15);
   EXPECT_NEAR(from_table.slip_check_angle, core.slip_check_angle, 1e-15);
   EXPECT_DOUBLE_EQ(from_table.min_imprint_quality, core.min_imprint_quality);
-  EXPECT_DOUBLE_EQ(from_table.imprint_max_drift, core.imprint_max_drift);
+  EXPECT_DOUBLE_EQ(from_table.imprint_max_pivot, core.imprint_max_pivot);
   EXPECT_DOUBLE_EQ(from_table.stick_depth, core.stick_depth);
   EXPECT_DOUBLE_EQ(from_table.outlier, core.outlier);
   EXPECT_DOUBLE_EQ(from_table.loss_area_fraction, core.loss_area_fraction);

@@ -100,9 +100,11 @@ struct DetectorConfig
   double slip_margin = 2.0 * M_PI / 180.0;          ///< contour turning this much beyond the markers: rotational slip
   double slip_check_angle = 2.0 * M_PI / 180.0;     ///< markers' |angle| from which the imprint is checked for slip
   double min_imprint_quality = 0.5;                 ///< correlation of the imprint with the stable one to use it
-  /// Result::imprint_drift (marker spacings) above which the imprint is the outline moving over the gel (a mat
-  /// peeling off, an edge rolling), not the object turning: not fused with the markers, never rotational slip.
-  double imprint_max_drift = 0.2;
+  /// Marker spacings from the contact's centre within which the imprint's extra turn beyond the markers must be
+  /// about a point (the grasp point, which the fingers hold in the contact) for the imprint to be the object's; a
+  /// miss (Result::imprint_drift) that needs a point further away, and over 0.1 spacing, is the outline moving over
+  /// the gel (a mat peeling off, an edge rolling): not fused with the markers, never rotational slip.
+  double imprint_max_pivot = 1.5;
   double stick_depth = 1.0;  ///< spacings inside the contact's rim from which a marker counts fully (rim lags)
   double outlier = 0.12;     ///< share of the spacing beyond which a marker is down-weighted
   // A contact being lost (release, lift-off, the object sliding out) is not measured: kLosingContact.
@@ -269,8 +271,9 @@ private:
   void measureMarkers(Result& r, const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to,
                       const std::vector<double>& weights, const std::vector<cv::Point2d>& m0, double& angle,
                       bool& rotation_seen, RigidFit& fit) const;
-  /// Result::imprint_drift of this frame, the markers' motion being @p fit (invalid: their mean shift).
-  double imprintDrift(const Result& r, const RigidFit& fit) const;
+  /// Result::imprint_drift of this frame, the markers' motion being @p fit (invalid: their mean shift); @p sweeping
+  /// when the miss needs a pivot beyond imprint_max_pivot.
+  double imprintDrift(const Result& r, const RigidFit& fit, bool& sweeping) const;
   /// The paper's onset: enough contact markers moved far enough or turned their direction.
   bool paperOnset(const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to,
                   const std::vector<cv::Point2d>& m0) const;
@@ -322,6 +325,7 @@ private:
   bool contact_gone_ = false;            // the contact vanished while it was being lost
   State resume_state_ = State::kStable;  // the measuring state a kLosingContact returns to
   cv::Point2d stable_centroid_;
+  double stable_reach_ = 0.0;  // px, half the diagonal of the contact's box at stable contact
   double stable_edge_ = 0.0;  // the edge direction at stable contact (rad)
   bool stable_edge_valid_ = false;
   double edge_turn_ = 0.0;  // the last frame's turn of it, to follow it past +-90 deg

@@ -116,8 +116,8 @@ std::string DetectorConfig::validate() const
     e << "paper_onset_fraction must be in (0, 1]";
   else if (min_contact_markers < 2)
     e << "min_contact_markers must be >= 2";
-  else if (!(imprint_max_drift > 0))
-    e << "imprint_max_drift must be > 0 marker spacings";
+  else if (!(imprint_max_pivot > 0))
+    e << "imprint_max_pivot must be > 0 marker spacings";
   else if (!(outlier > 0))
     e << "outlier must be > 0";
   else if (!(loss_area_fraction >= 0 && loss_area_fraction <= 0.8))
@@ -625,6 +625,8 @@ void RotationDetector::enterStable(double stamp)
   }
   const Orientation region = regionOrientation(contact_.mask());
   stable_centroid_ = region.centroid;
+  const cv::Rect box = cv::boundingRect(contact_.mask());
+  stable_reach_ = 0.5 * std::hypot(box.width, box.height);
   const EdgeDirection edge = edgeDirection(contact_.small(), contact_.mask(), contact_.smallValid());
   stable_edge_ = edge.angle;
   stable_edge_valid_ = edge.valid;
@@ -722,11 +724,12 @@ void RotationDetector::measure(Result& r, double stamp)
   {
     r.method = Method::kNone;
   }
+  bool sweeping = false;
   if (imprint)
   {
-    r.imprint_drift = imprintDrift(r, fit);
+    r.imprint_drift = imprintDrift(r, fit, sweeping);
   }
-  const bool objects = imprint && r.imprint_drift <= config_.imprint_max_drift;
+  const bool objects = imprint && !sweeping;
   if (r.method == Method::kMarkers && objects)
   {
     fuseImprint(r, angle);
@@ -803,7 +806,7 @@ bool RotationDetector::paperOnset(const std::vector<cv::Point2d>& from, const st
   return !from.empty() && over >= config_.paper_onset_fraction * from.size();
 }
 
-double RotationDetector::imprintDrift(const Result& r, const RigidFit& fit) const
+double RotationDetector::imprintDrift(const Result& r, const RigidFit& fit, bool& sweeping) const
 {
   // The object turning under the gel turns about the grasp point, which the gel carries along: the imprint's centre
   // moves as the markers move it, then turns by the imprint's extra angle about the contact's centre moved so.
@@ -816,7 +819,14 @@ double RotationDetector::imprintDrift(const Result& r, const RigidFit& fit) cons
   const double extra = r.imprint_angle - (fit.valid ? fit.angle : 0.0);
   const cv::Point2d pivot = moved(stable_centroid_);
   const cv::Point2d expected = pivot + turn(moved(imprint_.startCentre()) - pivot, extra);
-  return cv::norm(imprint_.centre() - expected) / std::max(1.0, markers_.spacing());
+  const double spacing = std::max(1.0, markers_.spacing());
+  const double miss = cv::norm(imprint_.centre() - expected);
+  // A turn about a point e from the assumed one misses by 2 e sin(extra / 2). An outline sweeping on its own needs a
+  // point far off (its shift over its turn), however little it has moved yet; 0.1 spacing is the registration's
+  // noise.
+  const double reach = std::min(stable_reach_, config_.imprint_max_pivot * spacing);
+  sweeping = miss > std::max(0.1 * spacing, 2.0 * reach * std::abs(std::sin(0.5 * extra)));
+  return miss / spacing;
 }
 
 void RotationDetector::fuseImprint(Result& r, double& angle) const
