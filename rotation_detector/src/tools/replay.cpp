@@ -1,6 +1,7 @@
 // Runs the rotation detector core over the GelSight frames of a bag and prints one CSV line per frame:
 //   frame,stamp,state,unstable,angle,confidence,cor_x,cor_y,tx,ty,method,markers_tracked,contact_markers,
-//   contact_area,onset,ms,error,marker_angle,marker_sigma,imprint_angle,imprint_sigma,imprint_quality
+//   contact_area,onset,ms,error,marker_angle,marker_sigma,imprint_angle,imprint_sigma,imprint_quality,referenced,
+//   gel_texture,reference_texture,reference_in_contact,reference_retakes,edge_angle,edge_coherence,imprint_drift
 // Usage: rotation_detector_replay BAG|VIDEO [--method rigid|paper] [--topic /gelsight/image_raw] [--fps 25]
 //                                 [--start FRAME] [--set NAME=VALUE]...
 // A video file (.avi, .mp4, .mkv) is read frame by frame and stamped at --fps. --start skips the frames before
