@@ -96,7 +96,8 @@ struct DetectorConfig
   double paper_onset_fraction = 0.5;                     ///< paper: share of contact markers over a threshold
 
   int min_contact_markers = 5;                      ///< fewer: the contour method carries the measurement
-  double contour_onset_angle = 1.0 * M_PI / 180.0;  ///< contour method: |angle| that starts ROTATING (and 3 sigma)
+  /// Contour method: |angle| that starts ROTATING (and 3 sigma in a frame, or 2.5 sigma in onset_frames in a row).
+  double contour_onset_angle = 1.0 * M_PI / 180.0;
   double slip_margin = 2.0 * M_PI / 180.0;          ///< contour turning this much beyond the markers: rotational slip
   double slip_check_angle = 2.0 * M_PI / 180.0;     ///< markers' |angle| from which the imprint is checked for slip
   double min_imprint_quality = 0.5;                 ///< correlation of the imprint with the stable one to use it
@@ -325,6 +326,7 @@ private:
   bool contact_gone_ = false;            // the contact vanished while it was being lost
   State resume_state_ = State::kStable;  // the measuring state a kLosingContact returns to
   cv::Point2d stable_centroid_;
+  bool contour_sure_ = false;  // this frame's contour turn is past 3 sigma: an onset needs no second frame
   double stable_reach_ = 0.0;  // px, half the diagonal of the contact's box at stable contact
   double stable_edge_ = 0.0;  // the edge direction at stable contact (rad)
   bool stable_edge_valid_ = false;

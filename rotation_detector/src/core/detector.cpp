@@ -700,6 +700,7 @@ void RotationDetector::measure(Result& r, double stamp)
 
   double angle = 0.0;
   bool rotation_seen = false;
+  contour_sure_ = false;
   r.marker_angle = r.marker_sigma = r.imprint_angle = r.imprint_sigma = r.imprint_quality = r.imprint_drift = 0.0;
   RigidFit fit;
   // An imprint that is leaving (the object slides out, the contact shrinks) is LOSING_CONTACT, never measured here.
@@ -717,8 +718,10 @@ void RotationDetector::measure(Result& r, double stamp)
     angle = r.imprint_angle;
     r.center_of_rotation = stable_centroid_;
     r.direction_confidence = 1.0;
-    // No onset from noise: the turn must stand out of its own uncertainty (three standard deviations).
-    rotation_seen = std::abs(angle) >= std::max(config_.contour_onset_angle, 3.0 * r.imprint_sigma);
+    // No onset from noise: the turn must stand out of its own uncertainty, three standard deviations in one frame
+    // or 2.5 in onset_frames frames in a row.
+    rotation_seen = std::abs(angle) >= std::max(config_.contour_onset_angle, 2.5 * r.imprint_sigma);
+    contour_sure_ = std::abs(angle) >= std::max(config_.contour_onset_angle, 3.0 * r.imprint_sigma);
   }
   else
   {
@@ -853,7 +856,7 @@ void RotationDetector::decide(Result& r, double angle, bool rotation_seen, bool 
   {
     onset_run_ = (rotation_seen || shifted) ? onset_run_ + 1 : 0;
     // The contour method's threshold is already well above its noise: it needs no debounce.
-    if (onset_run_ >= (r.method == Method::kContour && rotation_seen ? 1 : config_.onset_frames))
+    if (onset_run_ >= (r.method == Method::kContour && rotation_seen && contour_sure_ ? 1 : config_.onset_frames))
     {
       r.onset_stamp = stamp;
       r.state = rotation_seen ? State::kRotating : State::kTranslating;
