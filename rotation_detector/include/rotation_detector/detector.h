@@ -95,12 +95,12 @@ struct DetectorConfig
   double paper_onset_magnitude = 0.8;                    ///< paper: px of |Mc - Ms|
   double paper_onset_fraction = 0.5;                     ///< paper: share of contact markers over a threshold
 
-  int min_contact_markers = 5;                      ///< fewer: the contour method carries the measurement
+  int min_contact_markers = 5;  ///< fewer: the contour method carries the measurement
   /// Contour method: |angle| that starts ROTATING (and 3 sigma in a frame, or 2.5 sigma in onset_frames in a row).
   double contour_onset_angle = 1.0 * M_PI / 180.0;
-  double slip_margin = 2.0 * M_PI / 180.0;          ///< contour turning this much beyond the markers: rotational slip
-  double slip_check_angle = 2.0 * M_PI / 180.0;     ///< markers' |angle| from which the imprint is checked for slip
-  double min_imprint_quality = 0.5;                 ///< correlation of the imprint with the stable one to use it
+  double slip_margin = 2.0 * M_PI / 180.0;       ///< contour turning this much beyond the markers: rotational slip
+  double slip_check_angle = 2.0 * M_PI / 180.0;  ///< markers' |angle| from which the imprint is checked for slip
+  double min_imprint_quality = 0.5;              ///< correlation of the imprint with the stable one to use it
   /// Marker spacings from the contact's centre within which the imprint's extra turn beyond the markers must be
   /// about a point (the grasp point, which the fingers hold in the contact) for the imprint to be the object's; a
   /// miss (Result::imprint_drift) that needs a point further away, and over 0.1 spacing, is the outline moving over
@@ -328,7 +328,7 @@ private:
   cv::Point2d stable_centroid_;
   bool contour_sure_ = false;  // this frame's contour turn is past 3 sigma: an onset needs no second frame
   double stable_reach_ = 0.0;  // px, half the diagonal of the contact's box at stable contact
-  double stable_edge_ = 0.0;  // the edge direction at stable contact (rad)
+  double stable_edge_ = 0.0;   // the edge direction at stable contact (rad)
   bool stable_edge_valid_ = false;
   double edge_turn_ = 0.0;  // the last frame's turn of it, to follow it past +-90 deg
 

@@ -663,10 +663,11 @@ void RotationDetector::measure(Result& r, double stamp)
   // A marker the contact has left (its outline moved on) no longer moves with the object: it is left out, unless
   // fewer than two would remain.
   const cv::Mat& mask = contact_.mask();
-  const auto touched = [&](const cv::Point2d& p) {
+  const auto touched = [&](const cv::Point2d& p)
+  {
     const int reach = 3;
-    for (const cv::Point d : { cv::Point(0, 0), cv::Point(reach, 0), cv::Point(-reach, 0), cv::Point(0, reach),
-                               cv::Point(0, -reach) })
+    for (const cv::Point d :
+         { cv::Point(0, 0), cv::Point(reach, 0), cv::Point(-reach, 0), cv::Point(0, reach), cv::Point(0, -reach) })
     {
       const cv::Point q(cvRound(p.x) + d.x, cvRound(p.y) + d.y);
       if (q.inside(cv::Rect(0, 0, mask.cols, mask.rows)) && mask.at<uint8_t>(q))
@@ -813,10 +814,10 @@ double RotationDetector::imprintDrift(const Result& r, const RigidFit& fit, bool
 {
   // The object turning under the gel turns about the grasp point, which the gel carries along: the imprint's centre
   // moves as the markers move it, then turns by the imprint's extra angle about the contact's centre moved so.
-  const auto turn = [](const cv::Point2d& v, double a) {
-    return cv::Point2d(std::cos(a) * v.x - std::sin(a) * v.y, std::sin(a) * v.x + std::cos(a) * v.y);
-  };
-  const auto moved = [&](const cv::Point2d& x) {
+  const auto turn = [](const cv::Point2d& v, double a)
+  { return cv::Point2d(std::cos(a) * v.x - std::sin(a) * v.y, std::sin(a) * v.x + std::cos(a) * v.y); };
+  const auto moved = [&](const cv::Point2d& x)
+  {
     return fit.valid ? turn(x - fit.centroid_from, fit.angle) + fit.centroid_from + fit.translation : x + r.translation;
   };
   const double extra = r.imprint_angle - (fit.valid ? fit.angle : 0.0);
