@@ -18,13 +18,7 @@ TEST(Detector, StatesThroughARotatingGrasp)
 {
   Gel gel;
   RotationDetector d;
-  const auto r = grasp(d, gel, 20,
-                       [](int k, double& a, cv::Point2d& s, double& sp)
-                       {
-                         a = 0.5 * kDeg * k;
-                         s = {};
-                         sp = 0;
-                       });
+  const auto r = grasp(d, gel, 20, turning(0.5 * kDeg));
   EXPECT_EQ(r[1].state, State::kNoContact);
   EXPECT_EQ(r[4].state, State::kNoContact);
   EXPECT_TRUE(r[4].referenced);
@@ -61,13 +55,7 @@ TEST(Detector, CounterClockwiseRotationHasANegativeAngle)
 {
   Gel gel;
   RotationDetector d;
-  const auto r = grasp(d, gel, 12,
-                       [](int k, double& a, cv::Point2d& s, double& sp)
-                       {
-                         a = -0.5 * kDeg * k;
-                         s = {};
-                         sp = 0;
-                       });
+  const auto r = grasp(d, gel, 12, turning(-0.5 * kDeg));
   EXPECT_NEAR(r.back().angle, -6.0 * kDeg, 0.3 * kDeg);
   EXPECT_TRUE(r.back().unstable);
 }
@@ -78,13 +66,7 @@ TEST(Detector, PaperMethodAgrees)
   DetectorConfig c;
   c.estimator = Estimator::kPaper;
   RotationDetector d(c);
-  const auto r = grasp(d, gel, 16,
-                       [](int k, double& a, cv::Point2d& s, double& sp)
-                       {
-                         a = 0.5 * kDeg * k;
-                         s = {};
-                         sp = 0;
-                       });
+  const auto r = grasp(d, gel, 16, turning(0.5 * kDeg));
   EXPECT_EQ(r.back().state, State::kRotating);
   EXPECT_NEAR(r.back().angle, 8.0 * kDeg, 0.6 * kDeg);
 }
@@ -143,13 +125,7 @@ TEST(Detector, MarkersAndImprintAreFused)
 {
   Gel gel;
   RotationDetector d;
-  const auto r = grasp(d, gel, 16,
-                       [](int k, double& a, cv::Point2d& s, double& sp)
-                       {
-                         a = 0.5 * kDeg * k;
-                         s = {};
-                         sp = 0;
-                       });
+  const auto r = grasp(d, gel, 16, turning(0.5 * kDeg));
   const Result& last = r.back();
   EXPECT_EQ(last.method, Method::kMarkers);
   EXPECT_GT(last.marker_sigma, 0.0);
@@ -172,13 +148,7 @@ TEST(Detector, ImprintCarriesAThinContact)
   Gel gel;
   gel.setContact(0.1, 0.47, 0.8, 0.06);
   RotationDetector d;
-  const auto r = grasp(d, gel, 14,
-                       [](int k, double& a, cv::Point2d& s, double& sp)
-                       {
-                         a = -0.5 * kDeg * k;
-                         s = {};
-                         sp = 0;
-                       });
+  const auto r = grasp(d, gel, 14, turning(-0.5 * kDeg));
   EXPECT_EQ(r.back().state, State::kRotating);
   EXPECT_EQ(r.back().method, Method::kContour);
   EXPECT_NEAR(r.back().angle, -7.0 * kDeg, 0.3 * kDeg);
@@ -191,13 +161,7 @@ TEST(Detector, RotationalSlipFollowsTheImprint)
   Gel gel;
   gel.dot_share = 1.0 / 3.0;
   RotationDetector d;
-  const auto r = grasp(d, gel, 20,
-                       [](int k, double& a, cv::Point2d& s, double& sp)
-                       {
-                         a = 0.6 * kDeg * k;
-                         s = {};
-                         sp = 0;
-                       });
+  const auto r = grasp(d, gel, 20, turning(0.6 * kDeg));
   EXPECT_EQ(r.back().state, State::kRotating);
   EXPECT_EQ(r.back().method, Method::kContour);
   EXPECT_NEAR(r.back().marker_angle, 4.0 * kDeg, 0.3 * kDeg);
@@ -231,15 +195,9 @@ TEST(Detector, AnOutlineSweepingOverTheGelIsNotRotationalSlip)
   }
   // The imprint turning on beyond the dots without such a shift is rotational slip, and still taken as such.
   RotationDetector slip;
-  Gel turning;
-  turning.dot_share = 1.0 / 3.0;
-  const auto q = grasp(slip, turning, 20,
-                       [](int k, double& a, cv::Point2d& s, double& sp)
-                       {
-                         a = 0.6 * kDeg * k;
-                         s = {};
-                         sp = 0;
-                       });
+  Gel saturating;
+  saturating.dot_share = 1.0 / 3.0;
+  const auto q = grasp(slip, saturating, 20, turning(0.6 * kDeg));
   EXPECT_LT(q.back().imprint_drift, 0.2);
   EXPECT_EQ(q.back().method, Method::kContour);
 }
@@ -284,13 +242,7 @@ TEST(Detector, ResetForgetsTheUnstableLatch)
 {
   Gel gel;
   RotationDetector d;
-  grasp(d, gel, 14,
-        [](int k, double& a, cv::Point2d& s, double& sp)
-        {
-          a = 0.5 * kDeg * k;
-          s = {};
-          sp = 0;
-        });
+  grasp(d, gel, 14, turning(0.5 * kDeg));
   EXPECT_TRUE(d.last().unstable);
   d.reset();
   const Result r = d.process(gel.frame(false), 5.0);
@@ -376,13 +328,7 @@ TEST(Detector, NoiseRightAfterAResetDoesNotBlindTheAttempt)
   }
   EXPECT_NE(d.last().reference_error, ReferenceError::kNone);
   EXPECT_FALSE(d.last().reference_detail.empty());
-  const auto r = grasp(d, gel, 20,
-                       [](int k, double& a, cv::Point2d& s, double& sp)
-                       {
-                         a = -0.5 * kDeg * k;
-                         s = {};
-                         sp = 0;
-                       });
+  const auto r = grasp(d, gel, 20, turning(-0.5 * kDeg));
   EXPECT_EQ(static_cast<int>(d.tracks().size()), grid);
   EXPECT_EQ(r.back().reference_error, ReferenceError::kNone);
   EXPECT_EQ(r.back().state, State::kRotating);
@@ -635,13 +581,7 @@ TEST(Detector, TheEdgeDirectionFollowsTheImprint)
   gel.setContact(0.1, 0.4, 0.8, 0.2);  // a strip: its long edges give the direction
   RotationDetector d;
   // The imprint (and the dots) turn to +12 deg; the edges' direction turns with it, in the angle's sign.
-  const auto r = grasp(d, gel, 24,
-                       [](int k, double& a, cv::Point2d& s, double& sp)
-                       {
-                         a = 0.5 * kDeg * k;
-                         s = {};
-                         sp = 0;
-                       });
+  const auto r = grasp(d, gel, 24, turning(0.5 * kDeg));
   // It under-reads by ~1.6 deg here: the grid's dots, masked out of the map, cut the strip's edges where they do not
   // turn.
   EXPECT_GT(r.back().edge_coherence, 0.6);

@@ -100,6 +100,17 @@ inline std::vector<Result> run(RotationDetector& d, Gel& gel, int& f, int n, boo
   return out;
 }
 
+/// A motion for grasp(): the contact turns by @p step (rad) more each frame, without shift or spread.
+inline auto turning(double step)
+{
+  return [step](int k, double& a, cv::Point2d& s, double& sp)
+  {
+    a = step * k;
+    s = {};
+    sp = 0;
+  };
+}
+
 /// Runs frames through the detector: idle, press, hold, then `motion(k)` for k = 1..n; returns every result.
 template <typename Motion>
 std::vector<Result> grasp(RotationDetector& d, Gel& gel, int n, Motion motion, double fps = 25.0)
