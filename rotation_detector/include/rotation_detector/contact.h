@@ -114,7 +114,7 @@ public:
   bool track(const cv::Mat& map, double min_quality, double& angle, double& sigma, double& quality);
 
   /// Where the template's centre was at stable contact and where the last registration puts it (full-size px).
-  cv::Point2d startCentre() const;
+  cv::Point2d startCentre() const { return start_centre_; }
   cv::Point2d centre() const;
 
   /// Fisher information of the angle of a registration of @p map (rotation and shift), per unit pixel noise
@@ -124,10 +124,10 @@ public:
 private:
   cv::Mat template_;          // CV_32F, the contact's box of the map at stable contact
   cv::Mat warp_;              // CV_32F 2x3, template -> current map, the last registration
-  cv::Mat start_warp_;        // CV_32F 2x3, template -> the map at stable contact
   double information_ = 0.0;  // per unit noise variance: 1 / var(angle) of the registration
   double variance_ = 0.0;     // of the template's values
   double scale_ = 1.0;        // map / full size
+  cv::Point2d start_centre_;  // full-size px, the template's centre at stable contact
   bool tracking_ = false;
 };
 

@@ -281,7 +281,8 @@ private:
   /// Rotational slip (the imprint turns on beyond the markers) or, both seeing the same turn, their fusion.
   void fuseImprint(Result& r, double& angle) const;
   /// STABLE -> ROTATING / TRANSLATING at the onset, the reported angle and the latched `unstable`.
-  void decide(Result& r, double angle, bool rotation_seen, bool shifted, double stamp);
+  /// @p sure: a contour turn past 3 sigma, whose onset needs no second frame.
+  void decide(Result& r, double angle, bool rotation_seen, bool sure, bool shifted, double stamp);
 
   DetectorConfig config_;
   MarkerDetector markers_;
@@ -326,7 +327,6 @@ private:
   bool contact_gone_ = false;            // the contact vanished while it was being lost
   State resume_state_ = State::kStable;  // the measuring state a kLosingContact returns to
   cv::Point2d stable_centroid_;
-  bool contour_sure_ = false;  // this frame's contour turn is past 3 sigma: an onset needs no second frame
   double stable_reach_ = 0.0;  // px, half the diagonal of the contact's box at stable contact
   double stable_edge_ = 0.0;   // the edge direction at stable contact (rad)
   bool stable_edge_valid_ = false;

@@ -278,8 +278,8 @@ bool ImprintRegistration::start(const cv::Mat& mask, const cv::Mat& map, double 
   }
   template_ = map(box).clone();
   warp_ = (cv::Mat_<float>(2, 3) << 1, 0, box.x, 0, 1, box.y);
-  start_warp_ = warp_.clone();
   scale_ = scale;
+  start_centre_ = centre();
   information_ = rotationInformation(template_, std::max(1.0, kernel * scale));
   cv::Scalar mean, dev;
   cv::meanStdDev(template_, mean, dev);
@@ -288,26 +288,13 @@ bool ImprintRegistration::start(const cv::Mat& mask, const cv::Mat& map, double 
   return tracking_;
 }
 
-namespace
-{
-/// The template's centre under @p warp (template -> map), at full size.
-cv::Point2d warpedCentre(const cv::Mat& warp, const cv::Mat& templ, double scale)
-{
-  const double u = 0.5 * (templ.cols - 1), v = 0.5 * (templ.rows - 1);
-  const double x = warp.at<float>(0, 0) * u + warp.at<float>(0, 1) * v + warp.at<float>(0, 2);
-  const double y = warp.at<float>(1, 0) * u + warp.at<float>(1, 1) * v + warp.at<float>(1, 2);
-  return cv::Point2d(x, y) / scale;
-}
-}  // namespace
-
-cv::Point2d ImprintRegistration::startCentre() const
-{
-  return warpedCentre(start_warp_, template_, scale_);
-}
-
 cv::Point2d ImprintRegistration::centre() const
 {
-  return warpedCentre(warp_, template_, scale_);
+  // The template's centre under the last warp (template -> map), at full size.
+  const double u = 0.5 * (template_.cols - 1), v = 0.5 * (template_.rows - 1);
+  const double x = warp_.at<float>(0, 0) * u + warp_.at<float>(0, 1) * v + warp_.at<float>(0, 2);
+  const double y = warp_.at<float>(1, 0) * u + warp_.at<float>(1, 1) * v + warp_.at<float>(1, 2);
+  return cv::Point2d(x, y) / scale_;
 }
 
 double ImprintRegistration::rotationInformation(const cv::Mat& map, double kernel)

@@ -675,33 +675,31 @@ void RotationDetector::measure(Result& r, double stamp)
     }
     return false;
   };
-  for (const bool only_touched : { true, false })
+  std::vector<size_t> found, inside;
+  for (size_t k = 0; k < contact_ids_.size(); ++k)
   {
-    from.clear();
-    to.clear();
-    weights.clear();
-    m0.clear();
-    for (size_t k = 0; k < contact_ids_.size(); ++k)
+    const Track& t = tracks[contact_ids_[k]];
+    if (t.found)
     {
-      const Track& t = tracks[contact_ids_[k]];
-      if (t.found && (!only_touched || mask.empty() || touched(t.position)))
-      {
-        from.push_back(stable_positions_[contact_ids_[k]]);
-        to.push_back(t.position);
-        weights.push_back(contact_weights_[k]);
-        m0.push_back(t.reference);
-      }
+      found.push_back(k);
+      if (mask.empty() || touched(t.position))
+        inside.push_back(k);
     }
-    if (from.size() >= 2)
-      break;
+  }
+  for (const size_t k : inside.size() >= 2 ? inside : found)
+  {
+    const Track& t = tracks[contact_ids_[k]];
+    from.push_back(stable_positions_[contact_ids_[k]]);
+    to.push_back(t.position);
+    weights.push_back(contact_weights_[k]);
+    m0.push_back(t.reference);
   }
   r.contact_markers = static_cast<int>(from.size());
   const TranslationFit shift = fitTranslation(from, to);
   r.translation = shift.mean;
 
   double angle = 0.0;
-  bool rotation_seen = false;
-  contour_sure_ = false;
+  bool rotation_seen = false, sure = false;
   r.marker_angle = r.marker_sigma = r.imprint_angle = r.imprint_sigma = r.imprint_quality = r.imprint_drift = 0.0;
   RigidFit fit;
   // An imprint that is leaving (the object slides out, the contact shrinks) is LOSING_CONTACT, never measured here.
@@ -722,7 +720,7 @@ void RotationDetector::measure(Result& r, double stamp)
     // No onset from noise: the turn must stand out of its own uncertainty, three standard deviations in one frame
     // or 2.5 in onset_frames frames in a row.
     rotation_seen = std::abs(angle) >= std::max(config_.contour_onset_angle, 2.5 * r.imprint_sigma);
-    contour_sure_ = std::abs(angle) >= std::max(config_.contour_onset_angle, 3.0 * r.imprint_sigma);
+    sure = std::abs(angle) >= std::max(config_.contour_onset_angle, 3.0 * r.imprint_sigma);
   }
   else
   {
@@ -733,13 +731,11 @@ void RotationDetector::measure(Result& r, double stamp)
   {
     r.imprint_drift = imprintDrift(r, fit, sweeping);
   }
-  const bool objects = imprint && !sweeping;
-  if (r.method == Method::kMarkers && objects)
+  if (r.method == Method::kMarkers && imprint && !sweeping)
   {
     fuseImprint(r, angle);
   }
-
-  decide(r, angle, rotation_seen, shift.magnitude >= config_.onset_translation * markers_.spacing(), stamp);
+  decide(r, angle, rotation_seen, sure, shift.magnitude >= config_.onset_translation * markers_.spacing(), stamp);
   measureEdge(r);
 }
 
@@ -814,15 +810,10 @@ double RotationDetector::imprintDrift(const Result& r, const RigidFit& fit, bool
 {
   // The object turning under the gel turns about the grasp point, which the gel carries along: the imprint's centre
   // moves as the markers move it, then turns by the imprint's extra angle about the contact's centre moved so.
-  const auto turn = [](const cv::Point2d& v, double a)
-  { return cv::Point2d(std::cos(a) * v.x - std::sin(a) * v.y, std::sin(a) * v.x + std::cos(a) * v.y); };
-  const auto moved = [&](const cv::Point2d& x)
-  {
-    return fit.valid ? turn(x - fit.centroid_from, fit.angle) + fit.centroid_from + fit.translation : x + r.translation;
-  };
+  const auto moved = [&](const cv::Point2d& x) { return fit.valid ? fit.apply(x) : x + r.translation; };
   const double extra = r.imprint_angle - (fit.valid ? fit.angle : 0.0);
   const cv::Point2d pivot = moved(stable_centroid_);
-  const cv::Point2d expected = pivot + turn(moved(imprint_.startCentre()) - pivot, extra);
+  const cv::Point2d expected = pivot + rotate(moved(imprint_.startCentre()) - pivot, extra);
   const double spacing = std::max(1.0, markers_.spacing());
   const double miss = cv::norm(imprint_.centre() - expected);
   // A turn about a point e from the assumed one misses by 2 e sin(extra / 2). An outline sweeping on its own needs a
@@ -851,13 +842,13 @@ void RotationDetector::fuseImprint(Result& r, double& angle) const
   }
 }
 
-void RotationDetector::decide(Result& r, double angle, bool rotation_seen, bool shifted, double stamp)
+void RotationDetector::decide(Result& r, double angle, bool rotation_seen, bool sure, bool shifted, double stamp)
 {
   if (r.state == State::kStable)
   {
     onset_run_ = (rotation_seen || shifted) ? onset_run_ + 1 : 0;
-    // The contour method's threshold is already well above its noise: it needs no debounce.
-    if (onset_run_ >= (r.method == Method::kContour && rotation_seen && contour_sure_ ? 1 : config_.onset_frames))
+    // A contour turn past 3 sigma is well above its noise: it needs no debounce.
+    if (onset_run_ >= (r.method == Method::kContour && rotation_seen && sure ? 1 : config_.onset_frames))
     {
       r.onset_stamp = stamp;
       r.state = rotation_seen ? State::kRotating : State::kTranslating;

@@ -156,9 +156,9 @@ def label(gel_states, physics_states):
 
 def sample_scenario(rng, sensor='mini', kind=None, tries=60, harder=None):
     """Draws a scenario; with `kind`, one whose physics gives that class (rejection on the physics alone). With
-    `harder`, the phenomena of HARDER are drawn from it, so that everything else is drawn as for the default set:
-    a numpy Generator of its own, or two (few_markers and start_in_contact from the first, the phenomena added
-    since from the second, so that those two draw as in the sets made before)."""
+    `harder`, two numpy Generators of their own, the phenomena of HARDER are drawn from them, so that everything else
+    is drawn as for the default set: few_markers and start_in_contact from the first, the phenomena added since from
+    the second, so that those two draw as in the sets made before."""
     if kind is not None and kind not in KINDS:
         raise ValueError('kind is %r; it must be one of %s' % (kind, ', '.join(KINDS)))
     for _ in range(tries):
@@ -175,8 +175,8 @@ def sample_scenario(rng, sensor='mini', kind=None, tries=60, harder=None):
 
 
 def _harden(streams, scenario):
-    """Adds HARDER's phenomena to a drawn scenario, each with its share."""
-    rng, more = streams if isinstance(streams, (tuple, list)) else (streams, streams)
+    """Adds HARDER's phenomena to a drawn scenario, each with its share, from the two `streams`."""
+    rng, more = streams
     spacing = scenario.sensor_config().grid_spacing()
     scenario.harder = []
     if rng.uniform() < HARDER['few_markers']:

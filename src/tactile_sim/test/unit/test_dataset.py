@@ -59,7 +59,7 @@ class EpisodeTest(unittest.TestCase):
         plain = episode.sample_scenario(np.random.default_rng(7), 'mini', None)
         seen = set()
         for k in range(40):
-            harder = np.random.default_rng([k, 16])
+            harder = (np.random.default_rng([k, 16]), np.random.default_rng([k, 16, 2]))
             scenario = episode.sample_scenario(np.random.default_rng(7), 'mini', None, harder=harder)
             seen.update(scenario.harder)
             # Everything else is drawn as in the default set.
@@ -79,14 +79,15 @@ class EpisodeTest(unittest.TestCase):
             self.assertEqual(0.2 <= c.adhesion <= 0.7, 'rim_adhesion' in scenario.harder)
         self.assertEqual(seen, set(episode.HARDER))
         self.assertEqual(plain.harder, [])
-        # The phenomena added since draw from a second stream: the first ones draw as they did with one.
-        first = np.random.default_rng([3, 16])
-        both = (np.random.default_rng([3, 16]), np.random.default_rng([3, 16, 2]))
-        one = episode.sample_scenario(np.random.default_rng(7), 'mini', None, harder=first)
-        two = episode.sample_scenario(np.random.default_rng(7), 'mini', None, harder=both)
-        self.assertEqual(one.timeline, two.timeline)
-        self.assertEqual((one.contact.half_length, one.contact.half_width),
-                         (two.contact.half_length, two.contact.half_width))
+        # The phenomena added since draw from the second stream: whatever it draws, the first ones stay as they were.
+        first = [episode.sample_scenario(np.random.default_rng(7), 'mini', None,
+                                         harder=(np.random.default_rng([3, 16]), np.random.default_rng([m, 16, 2])))
+                 for m in range(6)]
+        self.assertGreater(len({(s.contact.adhesion, s.contact.sweep_turn) for s in first}), 1)
+        for one in first[1:]:
+            self.assertEqual(one.timeline, first[0].timeline)
+            self.assertEqual((one.contact.half_length, one.contact.half_width),
+                             (first[0].contact.half_length, first[0].contact.half_width))
 
     def test_the_outline_sweeps_over_the_lift(self):
         scenario = episode.sample_scenario(np.random.default_rng(5), 'mini', 'rotational')
