@@ -610,3 +610,36 @@ TEST(EdgeDirection, AStraightEdgeAndNone)
   EXPECT_FALSE(edgeDirection(cv::Mat(120, 160, CV_32F, cv::Scalar(5)), mask).valid);  // flat: no edge
   EXPECT_FALSE(edgeDirection(map, cv::Mat()).valid);
 }
+
+TEST(ImprintRegistration, AJumpFurtherThanTheObjectCanTurnIsRefused)
+{
+  // A bar's map turned about the middle of a 160 x 120 map (the full size equal to it: scale 1).
+  const auto bar = [](double angle)
+  {
+    cv::Mat map(120, 160, CV_32F, cv::Scalar(0));
+    for (int y = 0; y < map.rows; ++y)
+      for (int x = 0; x < map.cols; ++x)
+      {
+        const double along = (x - 80) * std::cos(angle) + (y - 60) * std::sin(angle);
+        const double across = -(x - 80) * std::sin(angle) + (y - 60) * std::cos(angle);
+        map.at<float>(y, x) = static_cast<float>(std::abs(along) < 40 && std::abs(across) < 12 ? 30.0 : 0.0);
+      }
+    cv::GaussianBlur(map, map, cv::Size(), 2.0);
+    return map;
+  };
+  cv::Mat mask;
+  cv::compare(bar(0.0), 15.0, mask, cv::CMP_GT);
+  ImprintRegistration reg;
+  ASSERT_TRUE(reg.start(mask, bar(0.0), 1.0, 5));
+  double angle = 0, sigma = 0, quality = 0;
+  ASSERT_TRUE(reg.track(bar(2.0 * kDeg), 0.5, 5.0 * kDeg, angle, sigma, quality));
+  EXPECT_NEAR(angle, 2.0 * kDeg, 0.3 * kDeg);
+  // 10 deg more in one frame, with 5 deg allowed: refused, and the last pose kept ...
+  EXPECT_FALSE(reg.track(bar(12.0 * kDeg), 0.5, 5.0 * kDeg, angle, sigma, quality));
+  // ... so that a frame near it registers again, ...
+  ASSERT_TRUE(reg.track(bar(4.0 * kDeg), 0.5, 5.0 * kDeg, angle, sigma, quality));
+  EXPECT_NEAR(angle, 4.0 * kDeg, 0.3 * kDeg);
+  // ... and without the limit the same jump is taken.
+  ASSERT_TRUE(reg.track(bar(14.0 * kDeg), 0.5, 0.0, angle, sigma, quality));
+  EXPECT_NEAR(angle, 14.0 * kDeg, 0.5 * kDeg);
+}

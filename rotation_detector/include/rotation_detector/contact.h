@@ -108,10 +108,14 @@ public:
   bool tracking() const { return tracking_; }
 
   /**
-   * Registers @p map against the template from the last warp. On success (correlation >= @p min_quality) returns
-   * true with the angle (rad), its standard deviation and the correlation.
+   * Registers @p map against the template from the last warp. On success (correlation >= @p min_quality, and the
+   * angle within @p max_turn rad, plus three of the last registration's standard deviations, of the last one's;
+   * @p max_turn <= 0: any) returns true with the angle (rad), its standard deviation and the correlation. A
+   * registration that turns further from one frame to the next than the object can has fallen into another minimum
+   * of the correlation (a round or sweeping outline): it is refused and the last warp kept, so that the next frame
+   * starts from the imprint's last true pose.
    */
-  bool track(const cv::Mat& map, double min_quality, double& angle, double& sigma, double& quality);
+  bool track(const cv::Mat& map, double min_quality, double max_turn, double& angle, double& sigma, double& quality);
 
   /// Where the template's centre was at stable contact and where the last registration puts it (full-size px).
   cv::Point2d startCentre() const { return start_centre_; }
@@ -126,6 +130,7 @@ private:
   cv::Mat warp_;              // CV_32F 2x3, template -> current map, the last registration
   double information_ = 0.0;  // per unit noise variance: 1 / var(angle) of the registration
   double variance_ = 0.0;     // of the template's values
+  double sigma_ = 0.0;        // rad, standard deviation of the last registration's angle
   double scale_ = 1.0;        // map / full size
   cv::Point2d start_centre_;  // full-size px, the template's centre at stable contact
   bool tracking_ = false;

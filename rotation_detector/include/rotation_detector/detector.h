@@ -106,6 +106,9 @@ struct DetectorConfig
   /// miss (Result::imprint_drift) that needs a point further away, and over 0.1 spacing, is the outline moving over
   /// the gel (a mat peeling off, an edge rolling): not fused with the markers, never rotational slip.
   double imprint_max_pivot = 1.5;
+  /// rad/s the object can turn at most: an imprint registration turning further from one frame to the next has
+  /// slipped into another minimum of its correlation and is refused (0 = off). Pi: half a turn per second.
+  double imprint_max_rate = M_PI;
   double stick_depth = 1.0;  ///< spacings inside the contact's rim from which a marker counts fully (rim lags)
   double outlier = 0.12;     ///< share of the spacing beyond which a marker is down-weighted
   // A contact being lost (release, lift-off, the object sliding out) is not measured: kLosingContact.
@@ -330,7 +333,8 @@ private:
   double stable_reach_ = 0.0;  // px, half the diagonal of the contact's box at stable contact
   double stable_edge_ = 0.0;   // the edge direction at stable contact (rad)
   bool stable_edge_valid_ = false;
-  double edge_turn_ = 0.0;  // the last frame's turn of it, to follow it past +-90 deg
+  double edge_turn_ = 0.0;       // the last frame's turn of it, to follow it past +-90 deg
+  double measured_stamp_ = 0.0;  // of the last frame measured (0: none since stable contact)
 
   Result last_;
 };

@@ -280,6 +280,7 @@ bool ImprintRegistration::start(const cv::Mat& mask, const cv::Mat& map, double 
   warp_ = (cv::Mat_<float>(2, 3) << 1, 0, box.x, 0, 1, box.y);
   scale_ = scale;
   start_centre_ = centre();
+  sigma_ = 0.0;
   information_ = rotationInformation(template_, std::max(1.0, kernel * scale));
   cv::Scalar mean, dev;
   cv::meanStdDev(template_, mean, dev);
@@ -326,7 +327,8 @@ double ImprintRegistration::rotationInformation(const cv::Mat& map, double kerne
   return 1.0 / (inverse(0, 0) * kernel * kernel);
 }
 
-bool ImprintRegistration::track(const cv::Mat& map, double min_quality, double& angle, double& sigma, double& quality)
+bool ImprintRegistration::track(const cv::Mat& map, double min_quality, double max_turn, double& angle, double& sigma,
+                                double& quality)
 {
   if (!tracking_)
   {
@@ -346,16 +348,19 @@ bool ImprintRegistration::track(const cv::Mat& map, double min_quality, double& 
   {
     return false;  // did not converge (a flat or vanished imprint)
   }
-  if (!(correlation >= min_quality))
+  const double turned = std::atan2(warp.at<float>(1, 0), warp.at<float>(0, 0));
+  const double last = std::atan2(warp_.at<float>(1, 0), warp_.at<float>(0, 0));
+  if (!(correlation >= min_quality) ||
+      (max_turn > 0 && std::abs(std::remainder(turned - last, 2 * M_PI)) > max_turn + 3.0 * sigma_))
   {
     return false;
   }
   warp_ = warp;
   quality = correlation;
-  angle = std::atan2(warp.at<float>(1, 0), warp.at<float>(0, 0));
+  angle = turned;
   // The residual's share of the map's variance is 1 - rho^2 of the correlation.
   const double noise = std::max(1e-6, (1.0 - correlation * correlation) * variance_);
-  sigma = std::sqrt(noise / information_);
+  sigma = sigma_ = std::sqrt(noise / information_);
   return true;
 }
 

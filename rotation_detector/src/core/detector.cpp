@@ -118,6 +118,8 @@ std::string DetectorConfig::validate() const
     e << "min_contact_markers must be >= 2";
   else if (!(imprint_max_pivot > 0))
     e << "imprint_max_pivot must be > 0 marker spacings";
+  else if (!(imprint_max_rate >= 0))
+    e << "imprint_max_rate must be >= 0 rad/s (0 = off)";
   else if (!(outlier > 0))
     e << "outlier must be > 0";
   else if (!(loss_area_fraction >= 0 && loss_area_fraction <= 0.8))
@@ -631,6 +633,7 @@ void RotationDetector::enterStable(double stamp)
   stable_edge_ = edge.angle;
   stable_edge_valid_ = edge.valid;
   edge_turn_ = 0.0;
+  measured_stamp_ = 0.0;
   peak_area_ = previous_area_ = region.area;  // the mask's pixel count, as contact_.area()
   // Markers count as inside when they sit a quarter spacing or more inside the contact: a thin edge (a pen,
   // a wrench) has markers along its rim only, which barely follow it.
@@ -703,8 +706,13 @@ void RotationDetector::measure(Result& r, double stamp)
   r.marker_angle = r.marker_sigma = r.imprint_angle = r.imprint_sigma = r.imprint_quality = r.imprint_drift = 0.0;
   RigidFit fit;
   // An imprint that is leaving (the object slides out, the contact shrinks) is LOSING_CONTACT, never measured here.
-  const bool imprint = imprint_.track(contact_.small(), config_.min_imprint_quality, r.imprint_angle, r.imprint_sigma,
-                                      r.imprint_quality);
+  // The turn the object can make since the last frame measured (frames dropped or lost in between count).
+  const double interval =
+      measured_stamp_ > 0 && stamp > measured_stamp_ ? std::min(0.5, stamp - measured_stamp_) : 0.04;
+  measured_stamp_ = stamp;
+  const bool imprint =
+      imprint_.track(contact_.small(), config_.min_imprint_quality, config_.imprint_max_rate * interval,
+                     r.imprint_angle, r.imprint_sigma, r.imprint_quality);
   if (use_markers_ && r.contact_markers >= 2)
   {
     r.method = Method::kMarkers;
@@ -724,7 +732,10 @@ void RotationDetector::measure(Result& r, double stamp)
   }
   else
   {
+    // Nothing measured in this frame: the last angle, and a rotation seen, stand.
     r.method = Method::kNone;
+    angle = r.angle;
+    rotation_seen = r.state == State::kRotating;
   }
   bool sweeping = false;
   if (imprint)
