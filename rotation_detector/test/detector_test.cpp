@@ -132,7 +132,9 @@ TEST(Detector, MarkersAndImprintAreFused)
   EXPECT_GT(last.imprint_sigma, 0.0);
   EXPECT_GT(last.imprint_quality, 0.9);
   EXPECT_NEAR(last.marker_angle, 8.0 * kDeg, 0.3 * kDeg);
-  EXPECT_NEAR(last.imprint_angle, 8.0 * kDeg, 0.2 * kDeg);
+  // Turning, the registration leaves the dots' pixels out: on this gel's flat, uniform imprint, whose dots sit on its
+  // edges, it then reads ~0.5 deg over (0.0 with them). On the rendered grasps it removed a 2.4% under-read instead.
+  EXPECT_NEAR(last.imprint_angle, 8.0 * kDeg, 0.7 * kDeg);
   // The reported angle lies between the two, nearer the one with the smaller sigma.
   const double lo = std::min(last.marker_angle, last.imprint_angle),
                hi = std::max(last.marker_angle, last.imprint_angle);
@@ -169,37 +171,50 @@ TEST(Detector, RotationalSlipFollowsTheImprint)
   EXPECT_NEAR(r.back().angle, 12.0 * kDeg, 1.0 * kDeg);
 }
 
-TEST(Detector, AnOutlineSweepingOverTheGelIsNotRotationalSlip)
+TEST(Detector, AnOutlineMovingOverTheGelIsNotRotationalSlip)
 {
-  // The object (and the gel's dots with it) turns 3 deg; its outline moves on by 0.8 spacings across and 8 deg more
-  // over the gel, as a mat peeling off: that is no slip of the object under the gel.
+  // The object (and the gel's dots with it) turns 3 deg; its outline moves on by 0.8 spacings across the gel, as a
+  // mat peeling off, without turning (a rigid object's outline turns only with it): no slip, the dots' angle.
   Gel gel;
   RotationDetector d;
   const double spacing = 320 / 9.5;
   const auto r = grasp(d, gel, 30,
                        [&](int k, double& a, cv::Point2d& s, double& sp)
                        {
-                         const double f = std::min(1.0, k / 20.0);
                          a = 3.0 * kDeg * std::min(1.0, k / 10.0);
-                         gel.outline_turn = 8.0 * kDeg * f;
-                         gel.outline_shift = cv::Point2d(0.0, 0.8 * spacing * f);
+                         gel.outline_shift = cv::Point2d(0.0, 0.8 * spacing * std::min(1.0, k / 20.0));
                          s = {};
                          sp = 0;
                        });
   EXPECT_EQ(r.back().method, Method::kMarkers);
-  EXPECT_GT(r.back().imprint_drift, 0.5);
   EXPECT_NEAR(r.back().angle, 3.0 * kDeg, 0.5 * kDeg);
   for (const Result& x : r)
   {
     EXPECT_FALSE(x.unstable) << "frame " << x.frame << " at " << x.angle / kDeg << " deg";
   }
-  // The imprint turning on beyond the dots without such a shift is rotational slip, and still taken as such.
-  RotationDetector slip;
-  Gel saturating;
-  saturating.dot_share = 1.0 / 3.0;
-  const auto q = grasp(slip, saturating, 20, turning(0.6 * kDeg));
-  EXPECT_LT(q.back().imprint_drift, 0.2);
-  EXPECT_EQ(q.back().method, Method::kContour);
+}
+
+TEST(Detector, AnImprintTurningAboutAPointOffTheContactIsRotationalSlip)
+{
+  // The mat's edge sweeping across the gel (the real wooden_mat recordings): the object turns on 9 deg beyond the
+  // dots about a point 3 spacings below the contact's centre, so its outline also moves. It is the object turning.
+  Gel gel;
+  RotationDetector d;
+  const cv::Point2d pivot(0.0, 3.0 * 320 / 9.5);  // from the contact's centre
+  const auto r = grasp(d, gel, 30,
+                       [&](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         a = 3.0 * kDeg * std::min(1.0, k / 10.0);
+                         gel.outline_turn = 9.0 * kDeg * std::min(1.0, k / 20.0);
+                         const double c = std::cos(gel.outline_turn), n = std::sin(gel.outline_turn);
+                         // The outline's centre turned about the pivot.
+                         gel.outline_shift = pivot - cv::Point2d(c * pivot.x - n * pivot.y, n * pivot.x + c * pivot.y);
+                         s = {};
+                         sp = 0;
+                       });
+  EXPECT_EQ(r.back().method, Method::kContour);
+  EXPECT_NEAR(r.back().angle, 12.0 * kDeg, 1.0 * kDeg);
+  EXPECT_TRUE(r.back().unstable);
 }
 
 TEST(Detector, BadInputIsReportedAndDropped)
@@ -479,7 +494,9 @@ TEST(Detector, AContactBeingLostIsNotARotation)
       losing = static_cast<int>(i);
     // Held at the last measured frame's angle (under the threshold), whatever the leaving contact shows.
     if (losing >= 0)
+    {
       EXPECT_EQ(r[i].angle, r[losing - 1].angle) << "frame " << i;
+    }
   }
   ASSERT_GE(losing, 0);
   EXPECT_LT(std::abs(r[losing - 1].angle), 5.0 * kDeg);
@@ -632,14 +649,14 @@ TEST(ImprintRegistration, AJumpFurtherThanTheObjectCanTurnIsRefused)
   ImprintRegistration reg;
   ASSERT_TRUE(reg.start(mask, bar(0.0), 1.0, 5));
   double angle = 0, sigma = 0, quality = 0;
-  ASSERT_TRUE(reg.track(bar(2.0 * kDeg), 0.5, 5.0 * kDeg, angle, sigma, quality));
+  ASSERT_TRUE(reg.track(bar(2.0 * kDeg), cv::Mat(), 0.5, 5.0 * kDeg, angle, sigma, quality));
   EXPECT_NEAR(angle, 2.0 * kDeg, 0.3 * kDeg);
   // 10 deg more in one frame, with 5 deg allowed: refused, and the last pose kept ...
-  EXPECT_FALSE(reg.track(bar(12.0 * kDeg), 0.5, 5.0 * kDeg, angle, sigma, quality));
+  EXPECT_FALSE(reg.track(bar(12.0 * kDeg), cv::Mat(), 0.5, 5.0 * kDeg, angle, sigma, quality));
   // ... so that a frame near it registers again, ...
-  ASSERT_TRUE(reg.track(bar(4.0 * kDeg), 0.5, 5.0 * kDeg, angle, sigma, quality));
+  ASSERT_TRUE(reg.track(bar(4.0 * kDeg), cv::Mat(), 0.5, 5.0 * kDeg, angle, sigma, quality));
   EXPECT_NEAR(angle, 4.0 * kDeg, 0.3 * kDeg);
   // ... and without the limit the same jump is taken.
-  ASSERT_TRUE(reg.track(bar(14.0 * kDeg), 0.5, 0.0, angle, sigma, quality));
+  ASSERT_TRUE(reg.track(bar(14.0 * kDeg), cv::Mat(), 0.5, 0.0, angle, sigma, quality));
   EXPECT_NEAR(angle, 14.0 * kDeg, 0.5 * kDeg);
 }

@@ -50,20 +50,6 @@ TEST(FitRigid, RecoversAngleAndCenterOfARotation)
   EXPECT_NEAR(fit.center().y, 110.0, 0.5);
 }
 
-TEST(FitRigid, AppliedItTakesEveryPointWhereItWent)
-{
-  std::vector<cv::Point2d> from, to;
-  makeMotion(-4.0 * kDeg, cv::Point2d(140, 130), cv::Point2d(3, -2), 0.0, from, to);
-  const RigidFit fit = fitRigid(from, to);
-  ASSERT_TRUE(fit.valid);
-  for (size_t i = 0; i < from.size(); ++i)
-  {
-    EXPECT_NEAR(cv::norm(fit.apply(from[i]) - to[i]), 0.0, 1e-6);
-  }
-  EXPECT_NEAR(cv::norm(fit.apply(fit.center()) - fit.center()), 0.0, 1e-6);                      // the fixed point
-  EXPECT_NEAR(cv::norm(rotate(cv::Point2d(1, 0), 0.5 * M_PI) - cv::Point2d(0, 1)), 0.0, 1e-12);  // x towards y
-}
-
 TEST(FitRigid, SignIsClockwiseInTheImage)
 {
   // x right, y down: +x turning towards +y is a positive angle.

@@ -37,8 +37,8 @@ public:
   /// The default contact (0.6 x 0.4 of the image, centred) scaled by @p scale about its centre.
   void scaleContact(double scale) { setContact(0.5 - 0.3 * scale, 0.5 - 0.2 * scale, 0.6 * scale, 0.4 * scale); }
   double dot_share = 1.0;
-  /// The outline moving over the gel on its own (a mat peeling off): the imprint's extra turn (rad) and shift (px),
-  /// which the dots do not follow.
+  /// The imprint's motion beyond the dots: its extra turn (rad, about its centre) and shift (px). A shift alone is an
+  /// outline moving over the gel (a mat peeling off); a turn is the object turning on under the gel.
   double outline_turn = 0.0;
   cv::Point2d outline_shift;
 

@@ -35,7 +35,6 @@ TEST(Thresholds, DefaultsAreTheCoresDefaults)
   EXPECT_NEAR(from_table.slip_margin, core.slip_margin, 1e-15);
   EXPECT_NEAR(from_table.slip_check_angle, core.slip_check_angle, 1e-15);
   EXPECT_DOUBLE_EQ(from_table.min_imprint_quality, core.min_imprint_quality);
-  EXPECT_DOUBLE_EQ(from_table.imprint_max_pivot, core.imprint_max_pivot);
   EXPECT_NEAR(from_table.imprint_max_rate, core.imprint_max_rate, 1e-15);
   EXPECT_DOUBLE_EQ(from_table.stick_depth, core.stick_depth);
   EXPECT_DOUBLE_EQ(from_table.outlier, core.outlier);

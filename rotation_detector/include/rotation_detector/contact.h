@@ -108,18 +108,17 @@ public:
   bool tracking() const { return tracking_; }
 
   /**
-   * Registers @p map against the template from the last warp. On success (correlation >= @p min_quality, and the
-   * angle within @p max_turn rad, plus three of the last registration's standard deviations, of the last one's;
+   * Registers @p map against the template from the last warp, on the pixels where @p valid (ContactMap::smallValid();
+   * empty: all) is over 0.5: there the marker dots, which move with the gel and not with the object, are left out. On
+   * success (correlation >= @p min_quality, and the angle within @p max_turn rad, plus three of the last registration's
+   * standard deviations, of the last one's;
    * @p max_turn <= 0: any) returns true with the angle (rad), its standard deviation and the correlation. A
    * registration that turns further from one frame to the next than the object can has fallen into another minimum
    * of the correlation (a round or sweeping outline): it is refused and the last warp kept, so that the next frame
    * starts from the imprint's last true pose.
    */
-  bool track(const cv::Mat& map, double min_quality, double max_turn, double& angle, double& sigma, double& quality);
-
-  /// Where the template's centre was at stable contact and where the last registration puts it (full-size px).
-  cv::Point2d startCentre() const { return start_centre_; }
-  cv::Point2d centre() const;
+  bool track(const cv::Mat& map, const cv::Mat& valid, double min_quality, double max_turn, double& angle,
+             double& sigma, double& quality);
 
   /// Fisher information of the angle of a registration of @p map (rotation and shift), per unit pixel noise
   /// variance, for noise shared over @p kernel x @p kernel pixels.
@@ -132,7 +131,6 @@ private:
   double variance_ = 0.0;     // of the template's values
   double sigma_ = 0.0;        // rad, standard deviation of the last registration's angle
   double scale_ = 1.0;        // map / full size
-  cv::Point2d start_centre_;  // full-size px, the template's centre at stable contact
   bool tracking_ = false;
 };
 

@@ -101,11 +101,6 @@ struct DetectorConfig
   double slip_margin = 2.0 * M_PI / 180.0;       ///< contour turning this much beyond the markers: rotational slip
   double slip_check_angle = 2.0 * M_PI / 180.0;  ///< markers' |angle| from which the imprint is checked for slip
   double min_imprint_quality = 0.5;              ///< correlation of the imprint with the stable one to use it
-  /// Marker spacings from the contact's centre within which the imprint's extra turn beyond the markers must be
-  /// about a point (the grasp point, which the fingers hold in the contact) for the imprint to be the object's; a
-  /// miss (Result::imprint_drift) that needs a point further away, and over 0.1 spacing, is the outline moving over
-  /// the gel (a mat peeling off, an edge rolling): not fused with the markers, never rotational slip.
-  double imprint_max_pivot = 1.5;
   /// rad/s the object can turn at most: an imprint registration turning further from one frame to the next has
   /// slipped into another minimum of its correlation and is refused (0 = off). Pi: half a turn per second.
   double imprint_max_rate = M_PI;
@@ -170,9 +165,6 @@ struct Result
   double imprint_angle = 0.0;
   double imprint_sigma = 0.0;    ///< standard deviation of imprint_angle from the registration
   double imprint_quality = 0.0;  ///< correlation of the imprint with the stable one, 0..1
-  /// How far (marker spacings) the imprint's centre is from where the markers' motion and the imprint's extra turn
-  /// about the contact's centre put it: an outline sweeping over the gel, not the object turning (0 = not measured).
-  double imprint_drift = 0.0;
   /// The contact map's edge direction (edgeDirection()): its turn since stable contact (rad, followed through
   /// +-90 deg frame by frame; held while the coherence is under 0.3) and this frame's coherence (0..1; 0 = not
   /// measured). Not used for the angle yet.
@@ -274,10 +266,7 @@ private:
   /// The rigid fit (or the paper's vote) of the contact markers: the angle and whether it counts as a rotation.
   void measureMarkers(Result& r, const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to,
                       const std::vector<double>& weights, const std::vector<cv::Point2d>& m0, double& angle,
-                      bool& rotation_seen, RigidFit& fit) const;
-  /// Result::imprint_drift of this frame, the markers' motion being @p fit (invalid: their mean shift); @p sweeping
-  /// when the miss needs a pivot beyond imprint_max_pivot.
-  double imprintDrift(const Result& r, const RigidFit& fit, bool& sweeping) const;
+                      bool& rotation_seen) const;
   /// The paper's onset: enough contact markers moved far enough or turned their direction.
   bool paperOnset(const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to,
                   const std::vector<cv::Point2d>& m0) const;
@@ -330,8 +319,7 @@ private:
   bool contact_gone_ = false;            // the contact vanished while it was being lost
   State resume_state_ = State::kStable;  // the measuring state a kLosingContact returns to
   cv::Point2d stable_centroid_;
-  double stable_reach_ = 0.0;  // px, half the diagonal of the contact's box at stable contact
-  double stable_edge_ = 0.0;   // the edge direction at stable contact (rad)
+  double stable_edge_ = 0.0;  // the edge direction at stable contact (rad)
   bool stable_edge_valid_ = false;
   double edge_turn_ = 0.0;       // the last frame's turn of it, to follow it past +-90 deg
   double measured_stamp_ = 0.0;  // of the last frame measured (0: none since stable contact)

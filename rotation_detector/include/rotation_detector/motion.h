@@ -12,9 +12,6 @@
 
 namespace rotation_detector
 {
-/// @p v turned by @p angle (rad, about +z of the image: clockwise on screen).
-cv::Point2d rotate(const cv::Point2d& v, double angle);
-
 /// A robust 2D rigid motion p' = R(angle) p + t.
 struct RigidFit
 {
@@ -27,11 +24,6 @@ struct RigidFit
   /// The point the motion keeps fixed, when the rotation is large enough to define it.
   bool hasCenter(double min_angle = 1e-3) const { return valid && std::abs(angle) > min_angle; }
   cv::Point2d center() const;
-  /// Where the motion takes @p p: R (p - centroid_from) + centroid_from + translation.
-  cv::Point2d apply(const cv::Point2d& p) const
-  {
-    return rotate(p - centroid_from, angle) + centroid_from + translation;
-  }
 };
 
 /**

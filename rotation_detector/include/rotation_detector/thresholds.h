@@ -135,7 +135,6 @@ inline bool toCore(const ThresholdsConfig& c, DetectorConfig& out, std::string& 
   out.slip_margin = c.slip_margin_deg * kRad;
   out.slip_check_angle = c.slip_check_angle_deg * kRad;
   out.min_imprint_quality = c.min_imprint_quality;
-  out.imprint_max_pivot = c.imprint_max_pivot;
   out.imprint_max_rate = c.imprint_max_rate_deg * kRad;
   out.stick_depth = c.stick_depth;
   out.outlier = c.outlier;

@@ -279,7 +279,6 @@ bool ImprintRegistration::start(const cv::Mat& mask, const cv::Mat& map, double 
   template_ = map(box).clone();
   warp_ = (cv::Mat_<float>(2, 3) << 1, 0, box.x, 0, 1, box.y);
   scale_ = scale;
-  start_centre_ = centre();
   sigma_ = 0.0;
   information_ = rotationInformation(template_, std::max(1.0, kernel * scale));
   cv::Scalar mean, dev;
@@ -287,15 +286,6 @@ bool ImprintRegistration::start(const cv::Mat& mask, const cv::Mat& map, double 
   variance_ = dev[0] * dev[0];
   tracking_ = information_ > 0;
   return tracking_;
-}
-
-cv::Point2d ImprintRegistration::centre() const
-{
-  // The template's centre under the last warp (template -> map), at full size.
-  const double u = 0.5 * (template_.cols - 1), v = 0.5 * (template_.rows - 1);
-  const double x = warp_.at<float>(0, 0) * u + warp_.at<float>(0, 1) * v + warp_.at<float>(0, 2);
-  const double y = warp_.at<float>(1, 0) * u + warp_.at<float>(1, 1) * v + warp_.at<float>(1, 2);
-  return cv::Point2d(x, y) / scale_;
 }
 
 double ImprintRegistration::rotationInformation(const cv::Mat& map, double kernel)
@@ -327,8 +317,8 @@ double ImprintRegistration::rotationInformation(const cv::Mat& map, double kerne
   return 1.0 / (inverse(0, 0) * kernel * kernel);
 }
 
-bool ImprintRegistration::track(const cv::Mat& map, double min_quality, double max_turn, double& angle, double& sigma,
-                                double& quality)
+bool ImprintRegistration::track(const cv::Mat& map, const cv::Mat& valid, double min_quality, double max_turn,
+                                double& angle, double& sigma, double& quality)
 {
   if (!tracking_)
   {
@@ -340,9 +330,15 @@ bool ImprintRegistration::track(const cv::Mat& map, double min_quality, double m
   double correlation = 0.0;
   try
   {
-    correlation = cv::findTransformECC(template_, map, warp, cv::MOTION_EUCLIDEAN,
-                                       cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-4),
-                                       cv::noArray(), 3);
+    // A pixel counts where most of what it was smoothed from is gel, not a dot.
+    cv::Mat mask;
+    if (!valid.empty())
+    {
+      cv::compare(valid, 0.5, mask, cv::CMP_GT);
+    }
+    correlation =
+        cv::findTransformECC(template_, map, warp, cv::MOTION_EUCLIDEAN,
+                             cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-4), mask, 3);
   }
   catch (const cv::Exception&)
   {

@@ -116,8 +116,6 @@ std::string DetectorConfig::validate() const
     e << "paper_onset_fraction must be in (0, 1]";
   else if (min_contact_markers < 2)
     e << "min_contact_markers must be >= 2";
-  else if (!(imprint_max_pivot > 0))
-    e << "imprint_max_pivot must be > 0 marker spacings";
   else if (!(imprint_max_rate >= 0))
     e << "imprint_max_rate must be >= 0 rad/s (0 = off)";
   else if (!(outlier > 0))
@@ -627,8 +625,6 @@ void RotationDetector::enterStable(double stamp)
   }
   const Orientation region = regionOrientation(contact_.mask());
   stable_centroid_ = region.centroid;
-  const cv::Rect box = cv::boundingRect(contact_.mask());
-  stable_reach_ = 0.5 * std::hypot(box.width, box.height);
   const EdgeDirection edge = edgeDirection(contact_.small(), contact_.mask(), contact_.smallValid());
   stable_edge_ = edge.angle;
   stable_edge_valid_ = edge.valid;
@@ -703,20 +699,23 @@ void RotationDetector::measure(Result& r, double stamp)
 
   double angle = 0.0;
   bool rotation_seen = false, sure = false;
-  r.marker_angle = r.marker_sigma = r.imprint_angle = r.imprint_sigma = r.imprint_quality = r.imprint_drift = 0.0;
-  RigidFit fit;
+  r.marker_angle = r.marker_sigma = r.imprint_angle = r.imprint_sigma = r.imprint_quality = 0.0;
   // An imprint that is leaving (the object slides out, the contact shrinks) is LOSING_CONTACT, never measured here.
   // The turn the object can make since the last frame measured (frames dropped or lost in between count).
   const double interval =
       measured_stamp_ > 0 && stamp > measured_stamp_ ? std::min(0.5, stamp - measured_stamp_) : 0.04;
   measured_stamp_ = stamp;
+  // Once the object turns (ROTATING), the dots, which turn with the gel, lag it and pull the registration towards the
+  // gel's angle (under slip by up to a fifth on a contact of a few markers): their pixels are left out. Before, they
+  // sit where the template has them, and leaving them out would only add noise from their masks' edges.
+  const cv::Mat& valid = r.state == State::kRotating ? contact_.smallValid() : cv::Mat();
   const bool imprint =
-      imprint_.track(contact_.small(), config_.min_imprint_quality, config_.imprint_max_rate * interval,
+      imprint_.track(contact_.small(), valid, config_.min_imprint_quality, config_.imprint_max_rate * interval,
                      r.imprint_angle, r.imprint_sigma, r.imprint_quality);
   if (use_markers_ && r.contact_markers >= 2)
   {
     r.method = Method::kMarkers;
-    measureMarkers(r, from, to, weights, m0, angle, rotation_seen, fit);
+    measureMarkers(r, from, to, weights, m0, angle, rotation_seen);
   }
   else if (imprint)
   {
@@ -737,12 +736,7 @@ void RotationDetector::measure(Result& r, double stamp)
     angle = r.angle;
     rotation_seen = r.state == State::kRotating;
   }
-  bool sweeping = false;
-  if (imprint)
-  {
-    r.imprint_drift = imprintDrift(r, fit, sweeping);
-  }
-  if (r.method == Method::kMarkers && imprint && !sweeping)
+  if (r.method == Method::kMarkers && imprint)
   {
     fuseImprint(r, angle);
   }
@@ -770,12 +764,11 @@ void RotationDetector::measureEdge(Result& r)
 
 void RotationDetector::measureMarkers(Result& r, const std::vector<cv::Point2d>& from,
                                       const std::vector<cv::Point2d>& to, const std::vector<double>& weights,
-                                      const std::vector<cv::Point2d>& m0, double& angle, bool& rotation_seen,
-                                      RigidFit& fit) const
+                                      const std::vector<cv::Point2d>& m0, double& angle, bool& rotation_seen) const
 {
   if (config_.estimator == Estimator::kRigid)
   {
-    fit = fitRigid(from, to, weights, config_.outlier * markers_.spacing());
+    const RigidFit fit = fitRigid(from, to, weights, config_.outlier * markers_.spacing());
     angle = fit.angle;
     r.marker_angle = angle;
     r.marker_sigma = rigidAngleSigma(from, weights, fit);
@@ -815,24 +808,6 @@ bool RotationDetector::paperOnset(const std::vector<cv::Point2d>& from, const st
     over += hit ? 1 : 0;
   }
   return !from.empty() && over >= config_.paper_onset_fraction * from.size();
-}
-
-double RotationDetector::imprintDrift(const Result& r, const RigidFit& fit, bool& sweeping) const
-{
-  // The object turning under the gel turns about the grasp point, which the gel carries along: the imprint's centre
-  // moves as the markers move it, then turns by the imprint's extra angle about the contact's centre moved so.
-  const auto moved = [&](const cv::Point2d& x) { return fit.valid ? fit.apply(x) : x + r.translation; };
-  const double extra = r.imprint_angle - (fit.valid ? fit.angle : 0.0);
-  const cv::Point2d pivot = moved(stable_centroid_);
-  const cv::Point2d expected = pivot + rotate(moved(imprint_.startCentre()) - pivot, extra);
-  const double spacing = std::max(1.0, markers_.spacing());
-  const double miss = cv::norm(imprint_.centre() - expected);
-  // A turn about a point e from the assumed one misses by 2 e sin(extra / 2). An outline sweeping on its own needs a
-  // point far off (its shift over its turn), however little it has moved yet; 0.1 spacing is the registration's
-  // noise.
-  const double reach = std::min(stable_reach_, config_.imprint_max_pivot * spacing);
-  sweeping = miss > std::max(0.1 * spacing, 2.0 * reach * std::abs(std::sin(0.5 * extra)));
-  return miss / spacing;
 }
 
 void RotationDetector::fuseImprint(Result& r, double& angle) const

@@ -8,12 +8,6 @@
 
 namespace rotation_detector
 {
-cv::Point2d rotate(const cv::Point2d& v, double angle)
-{
-  const double c = std::cos(angle), s = std::sin(angle);
-  return cv::Point2d(c * v.x - s * v.y, s * v.x + c * v.y);
-}
-
 cv::Point2d RigidFit::center() const
 {
   // Fixed point of p' = R (p - c0) + c0 + t: (I - R)(C - c0) = t.

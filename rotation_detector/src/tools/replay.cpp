@@ -1,7 +1,7 @@
 // Runs the rotation detector core over the GelSight frames of a bag and prints one CSV line per frame:
 //   frame,stamp,state,unstable,angle,confidence,cor_x,cor_y,tx,ty,method,markers_tracked,contact_markers,
 //   contact_area,onset,ms,error,marker_angle,marker_sigma,imprint_angle,imprint_sigma,imprint_quality,referenced,
-//   gel_texture,reference_texture,reference_in_contact,reference_retakes,edge_angle,edge_coherence,imprint_drift
+//   gel_texture,reference_texture,reference_in_contact,reference_retakes,edge_angle,edge_coherence
 // Usage: rotation_detector_replay BAG|VIDEO [--method rigid|paper] [--topic /gelsight/image_raw] [--fps 25]
 //                                 [--start FRAME] [--set NAME=VALUE]...
 // A video file (.avi, .mp4, .mkv) is read frame by frame and stamped at --fps. --start skips the frames before
@@ -35,7 +35,7 @@ void printHeader()
       "frame,stamp,state,unstable,angle,confidence,cor_x,cor_y,tx,ty,method,markers_tracked,"
       "contact_markers,contact_area,onset,ms,error,marker_angle,marker_sigma,imprint_angle,imprint_sigma,"
       "imprint_quality,referenced,gel_texture,reference_texture,reference_in_contact,reference_retakes,edge_angle,edge_"
-      "coherence,imprint_drift\n");
+      "coherence\n");
 }
 
 void printRow(rotation_detector::RotationDetector& detector, const cv::Mat& image, int frame, double stamp)
@@ -45,13 +45,13 @@ void printRow(rotation_detector::RotationDetector& detector, const cv::Mat& imag
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   std::printf(
       "%d,%.6f,%d,%d,%.6f,%.3f,%.2f,%.2f,%.2f,%.2f,%d,%d,%d,%.0f,%.6f,%.3f,%d,%.6f,%.6f,%.6f,%.6f,%.3f,%d,%.5f,"
-      "%.5f,%d,%d,%.6f,%.3f,%.3f\n",
+      "%.5f,%d,%d,%.6f,%.3f\n",
       frame, stamp, static_cast<int>(r.state), r.unstable ? 1 : 0, r.angle, r.direction_confidence,
       r.center_of_rotation.x, r.center_of_rotation.y, r.translation.x, r.translation.y, static_cast<int>(r.method),
       r.markers_tracked, r.contact_markers, r.contact_area, r.onset_stamp, ms, static_cast<int>(r.error),
       r.marker_angle, r.marker_sigma, r.imprint_angle, r.imprint_sigma, r.imprint_quality, r.referenced ? 1 : 0,
       r.gel_texture, r.reference_texture, r.reference_in_contact ? 1 : 0, r.reference_retakes, r.edge_angle,
-      r.edge_coherence, r.imprint_drift);
+      r.edge_coherence);
 }
 /// The nodelet's reference parameters (read once at start, not in cfg/Thresholds.cfg).
 bool setReferenceField(rotation_detector::DetectorConfig& c, const std::string& name, double value)

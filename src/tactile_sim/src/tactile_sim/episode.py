@@ -193,13 +193,16 @@ def _harden(streams, scenario):
         t.approach = max(t.approach, rng.uniform(0.5, 0.8))
         scenario.harder.append('start_in_contact')
     if more.uniform() < HARDER['moving_outline']:
-        # The outline moves over the gel during the lift while the object does not (a mat peeling off, an edge
-        # rolling): up to a spacing and a half across, turning up to 12 deg either way.
+        # The outline moves over the gel during the lift while the object does not (a mat peeling off, a rounded
+        # edge rolling): up to a spacing and a half across. It does not turn: a rigid object's outline is fixed to
+        # it, so an outline that turns is the object turning (the real wooden_mat recordings: the mat's straight edge
+        # turns ~60 deg because the mat does). The sets made before drew a turn of up to 12 deg here, the truth
+        # without it; the draw stays, so that every other draw of a seed is as it was then.
         c = scenario.contact
         direction = more.uniform(0.0, 2.0 * math.pi)
         distance = more.uniform(0.3, 1.5) * spacing
         c.sweep_shift = (distance * math.cos(direction), distance * math.sin(direction))
-        c.sweep_turn = more.uniform(-1.0, 1.0) * math.radians(12.0)
+        more.uniform(-1.0, 1.0)
         scenario.harder.append('moving_outline')
     if more.uniform() < HARDER['rim_adhesion']:
         # The rim's gel sticks to the object where it slips past the gel (only seen when it slips).

@@ -91,10 +91,10 @@ class Contact:
     shape: str = 'rect'              # 'rect' (flat face), 'ellipse' (rounded), 'strip' (edge or cylinder)
     depth: float = 0.6               # mm, full indentation
     texture_seed: int = 0
-    # A moving outline (a mat peeling off, an edge sweeping across): at GelState.sweep = 1 the contact's outline has
-    # moved by this much and turned by this much over the gel, while the object (its texture) has not.
+    # A moving outline (a mat peeling off, a rounded edge rolling): at GelState.sweep = 1 the contact's outline has
+    # moved by this much over the gel, while the object (its texture) has not. It never turns on its own: the outline
+    # of a rigid object is fixed to it, so an outline that turns is the object turning.
     sweep_shift: tuple = (0.0, 0.0)  # px
-    sweep_turn: float = 0.0          # rad
     # Rim adhesion: the share of the object's motion beyond the gel's (rotational or translational slip) that the
     # markers at the contact's rim follow, as the gel there sticks to the slipping object; 0..1.
     adhesion: float = 0.0
@@ -111,7 +111,7 @@ class GelState:
     gel_shift: tuple = (0.0, 0.0)    # px, elastic shear of the stick region
     object_shift: tuple = (0.0, 0.0)  # px, shift of the imprint (shear plus translational slip)
     load: float = 0.0                # 0..1, share of the weight carried (drives breathing)
-    sweep: float = 0.0               # 0..1, how far the outline has moved (Contact.sweep_shift, sweep_turn)
+    sweep: float = 0.0               # 0..1, how far the outline has moved (Contact.sweep_shift)
     phase: str = 'no_contact'
 
 
@@ -206,7 +206,7 @@ class GelSightRenderer:
         """(centre, axis angle) of the contact's outline on the gel in this frame, before the object's own motion:
         the contact's, moved by its sweep."""
         center = np.asarray(contact.center, float) + state.sweep * np.asarray(contact.sweep_shift, float)
-        return center, contact.axis_angle + state.sweep * contact.sweep_turn
+        return center, contact.axis_angle
 
     def marker_positions(self, contact, state):
         """Where the markers are in this frame (the truth), from the reference grid."""

@@ -71,11 +71,10 @@ class EpisodeTest(unittest.TestCase):
                 self.assertLessEqual(c.half_length, 1.3 * spacing)
                 self.assertLessEqual(c.half_width, 0.9 * spacing)
             else:
-                self.assertEqual(replace(c, sweep_shift=(0.0, 0.0), sweep_turn=0.0, adhesion=0.0), plain.contact)
+                self.assertEqual(replace(c, sweep_shift=(0.0, 0.0), adhesion=0.0), plain.contact)
             self.assertEqual(scenario.timeline.pre_touch > 0, 'start_in_contact' in scenario.harder)
             self.assertEqual(c.sweep_shift != (0.0, 0.0), 'moving_outline' in scenario.harder)
             self.assertLessEqual(math.hypot(*c.sweep_shift), 1.5 * spacing)
-            self.assertLessEqual(abs(c.sweep_turn), math.radians(12))
             self.assertEqual(0.2 <= c.adhesion <= 0.7, 'rim_adhesion' in scenario.harder)
         self.assertEqual(seen, set(episode.HARDER))
         self.assertEqual(plain.harder, [])
@@ -83,7 +82,7 @@ class EpisodeTest(unittest.TestCase):
         first = [episode.sample_scenario(np.random.default_rng(7), 'mini', None,
                                          harder=(np.random.default_rng([3, 16]), np.random.default_rng([m, 16, 2])))
                  for m in range(6)]
-        self.assertGreater(len({(s.contact.adhesion, s.contact.sweep_turn) for s in first}), 1)
+        self.assertGreater(len({(s.contact.adhesion, s.contact.sweep_shift) for s in first}), 1)
         for one in first[1:]:
             self.assertEqual(one.timeline, first[0].timeline)
             self.assertEqual((one.contact.half_length, one.contact.half_width),

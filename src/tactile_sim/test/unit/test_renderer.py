@@ -110,8 +110,7 @@ class EffectsTest(unittest.TestCase):
         self.assertTrue(np.allclose(lagless[rho > 1.0], renderer.reference[rho > 1.0]))
 
     def test_a_moving_outline_moves_the_imprint_not_the_object(self):
-        contact = Contact(center=(160, 120), half_length=90, half_width=30, sweep_shift=(20.0, -8.0),
-                          sweep_turn=math.radians(10))
+        contact = Contact(center=(160, 120), half_length=90, half_width=30, sweep_shift=(20.0, -8.0))
         renderer = GelSightRenderer(PRESETS['mini'], Effects(noise=False, flicker=False, compression=False), seed=1)
 
         def mask_pose(sweep):
@@ -125,7 +124,7 @@ class EffectsTest(unittest.TestCase):
         c0, a0, t0 = mask_pose(0.0)
         c1, a1, t1 = mask_pose(1.0)
         np.testing.assert_allclose(c1 - c0, (20.0, -8.0), atol=0.6)
-        self.assertAlmostEqual(a1 - a0, math.radians(10), delta=math.radians(0.5))
+        self.assertAlmostEqual(a1, a0, delta=math.radians(0.5))  # it moves, it does not turn
         # Nothing turns: the truth's angles stay 0, and markers inside the new outline are pressed outwards from it.
         self.assertEqual(t1.object_angle, 0.0)
         self.assertNotEqual(t0.in_contact.tolist(), t1.in_contact.tolist())
