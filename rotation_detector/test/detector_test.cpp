@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <random>
 
@@ -206,9 +207,8 @@ TEST(Detector, AnImprintTurningAboutAPointOffTheContactIsRotationalSlip)
                        {
                          a = 3.0 * kDeg * std::min(1.0, k / 10.0);
                          gel.outline_turn = 9.0 * kDeg * std::min(1.0, k / 20.0);
-                         const double c = std::cos(gel.outline_turn), n = std::sin(gel.outline_turn);
                          // The outline's centre turned about the pivot.
-                         gel.outline_shift = pivot - cv::Point2d(c * pivot.x - n * pivot.y, n * pivot.x + c * pivot.y);
+                         gel.outline_shift = pivot - turned(pivot, gel.outline_turn);
                          s = {};
                          sp = 0;
                        });
@@ -607,18 +607,32 @@ TEST(Detector, TheEdgeDirectionFollowsTheImprint)
   EXPECT_NEAR(r.back().angle, 12.0 * kDeg, 0.4 * kDeg);
 }
 
-TEST(EdgeDirection, AStraightEdgeAndNone)
+namespace
 {
-  cv::Mat map(120, 160, CV_32F, cv::Scalar(0)), mask(120, 160, CV_8U, cv::Scalar(0));
-  // A band along a line at 30 deg (image axes, y down) through the middle.
-  const double a = 30.0 * kDeg;
+/// A 160 x 120 map holding @p level inside a bar through its middle along @p angle (image axes, y down), @p half_along
+/// by @p half_across px (an infinite half_along: a band), blurred by 2 px.
+cv::Mat barMap(double angle, double half_along, double half_across, double level)
+{
+  cv::Mat map(120, 160, CV_32F, cv::Scalar(0));
   for (int y = 0; y < map.rows; ++y)
     for (int x = 0; x < map.cols; ++x)
     {
-      const double across = -(x - 80) * std::sin(a) + (y - 60) * std::cos(a);
-      map.at<float>(y, x) = static_cast<float>(std::abs(across) < 15 ? 20.0 : 0.0);
+      const double along = (x - 80) * std::cos(angle) + (y - 60) * std::sin(angle);
+      const double across = -(x - 80) * std::sin(angle) + (y - 60) * std::cos(angle);
+      map.at<float>(y, x) =
+          static_cast<float>(std::abs(along) < half_along && std::abs(across) < half_across ? level : 0.0);
     }
   cv::GaussianBlur(map, map, cv::Size(), 2.0);
+  return map;
+}
+}  // namespace
+
+TEST(EdgeDirection, AStraightEdgeAndNone)
+{
+  cv::Mat mask(120, 160, CV_8U, cv::Scalar(0));
+  // A band along a line at 30 deg (image axes, y down) through the middle.
+  const double a = 30.0 * kDeg;
+  const cv::Mat map = barMap(a, std::numeric_limits<double>::infinity(), 15, 20.0);
   mask.setTo(255);
   const EdgeDirection e = edgeDirection(map, mask);
   ASSERT_TRUE(e.valid);
@@ -630,20 +644,8 @@ TEST(EdgeDirection, AStraightEdgeAndNone)
 
 TEST(ImprintRegistration, AJumpFurtherThanTheObjectCanTurnIsRefused)
 {
-  // A bar's map turned about the middle of a 160 x 120 map (the full size equal to it: scale 1).
-  const auto bar = [](double angle)
-  {
-    cv::Mat map(120, 160, CV_32F, cv::Scalar(0));
-    for (int y = 0; y < map.rows; ++y)
-      for (int x = 0; x < map.cols; ++x)
-      {
-        const double along = (x - 80) * std::cos(angle) + (y - 60) * std::sin(angle);
-        const double across = -(x - 80) * std::sin(angle) + (y - 60) * std::cos(angle);
-        map.at<float>(y, x) = static_cast<float>(std::abs(along) < 40 && std::abs(across) < 12 ? 30.0 : 0.0);
-      }
-    cv::GaussianBlur(map, map, cv::Size(), 2.0);
-    return map;
-  };
+  // A bar's map turned about the middle of the map (the full size equal to it: scale 1).
+  const auto bar = [](double angle) { return barMap(angle, 40, 12, 30.0); };
   cv::Mat mask;
   cv::compare(bar(0.0), 15.0, mask, cv::CMP_GT);
   ImprintRegistration reg;

@@ -16,6 +16,12 @@ namespace test
 {
 constexpr double kDeg = M_PI / 180.0;
 
+/// @p v turned by @p a (rad, clockwise on screen: x towards y).
+inline cv::Point2d turned(const cv::Point2d& v, double a)
+{
+  return cv::Point2d(std::cos(a) * v.x - std::sin(a) * v.y, std::sin(a) * v.x + std::cos(a) * v.y);
+}
+
 /// A lit gel with a 7x9 (or 10x14) dot grid; inside the contact rectangle the dots turn by @p angle about the
 /// contact centre, shift by @p shift and spread by @p spread (pressing), and the imprint is brighter. With
 /// `dot_share` < 1 the dots turn by only that share of the imprint's angle (rotational slip).
@@ -67,8 +73,7 @@ public:
       if (touching && contact_.contains(d))
       {
         const cv::Point2d v = d - c;
-        const double a = dot_share * angle;
-        q = c + cv::Point2d(std::cos(a) * v.x - std::sin(a) * v.y, std::sin(a) * v.x + std::cos(a) * v.y);
+        q = c + turned(v, dot_share * angle);
         q += shift + spread * v;
       }
       cv::circle(img, cv::Point(cvRound(q.x * 16), cvRound(q.y * 16)), cvRound(radius_ * 16), cv::Scalar(40, 40, 40),

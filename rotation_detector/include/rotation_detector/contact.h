@@ -109,13 +109,12 @@ public:
 
   /**
    * Registers @p map against the template from the last warp, on the pixels where @p valid (ContactMap::smallValid();
-   * empty: all) is over 0.5: there the marker dots, which move with the gel and not with the object, are left out. On
-   * success (correlation >= @p min_quality, and the angle within @p max_turn rad, plus three of the last registration's
-   * standard deviations, of the last one's;
-   * @p max_turn <= 0: any) returns true with the angle (rad), its standard deviation and the correlation. A
-   * registration that turns further from one frame to the next than the object can has fallen into another minimum
-   * of the correlation (a round or sweeping outline): it is refused and the last warp kept, so that the next frame
-   * starts from the imprint's last true pose.
+   * empty: all) is over 0.5: there the marker dots, which move with the gel and not with the object, are left out.
+   * On success returns true with the angle (rad), its standard deviation and the correlation. Success: a correlation
+   * of at least @p min_quality, and an angle within @p max_turn rad (<= 0: any), plus three of the last
+   * registration's standard deviations, of the last one's. A registration that turns further from one frame to the
+   * next than the object can has fallen into another minimum of the correlation (a round or sweeping outline): it is
+   * refused and the last warp kept, so that the next frame starts from the imprint's last true pose.
    */
   bool track(const cv::Mat& map, const cv::Mat& valid, double min_quality, double max_turn, double& angle,
              double& sigma, double& quality);

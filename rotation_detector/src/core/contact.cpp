@@ -288,6 +288,15 @@ bool ImprintRegistration::start(const cv::Mat& mask, const cv::Mat& map, double 
   return tracking_;
 }
 
+namespace
+{
+/// The rotation (rad) of a 2x3 CV_32F Euclidean warp.
+double warpAngle(const cv::Mat& warp)
+{
+  return std::atan2(warp.at<float>(1, 0), warp.at<float>(0, 0));
+}
+}  // namespace
+
 double ImprintRegistration::rotationInformation(const cv::Mat& map, double kernel)
 {
   // Fisher information of the angle in the registration (rotation and shift), per unit pixel noise variance:
@@ -344,10 +353,9 @@ bool ImprintRegistration::track(const cv::Mat& map, const cv::Mat& valid, double
   {
     return false;  // did not converge (a flat or vanished imprint)
   }
-  const double turned = std::atan2(warp.at<float>(1, 0), warp.at<float>(0, 0));
-  const double last = std::atan2(warp_.at<float>(1, 0), warp_.at<float>(0, 0));
+  const double turned = warpAngle(warp);
   if (!(correlation >= min_quality) ||
-      (max_turn > 0 && std::abs(std::remainder(turned - last, 2 * M_PI)) > max_turn + 3.0 * sigma_))
+      (max_turn > 0 && std::abs(std::remainder(turned - warpAngle(warp_), 2 * M_PI)) > max_turn + 3.0 * sigma_))
   {
     return false;
   }

@@ -202,11 +202,10 @@ class GelSightRenderer:
         return (np.abs(x) ** 8 + np.abs(y) ** 8) ** 0.125
 
     @staticmethod
-    def outline(contact, state):
-        """(centre, axis angle) of the contact's outline on the gel in this frame, before the object's own motion:
-        the contact's, moved by its sweep."""
-        center = np.asarray(contact.center, float) + state.sweep * np.asarray(contact.sweep_shift, float)
-        return center, contact.axis_angle
+    def outline_center(contact, state):
+        """The centre of the contact's outline on the gel in this frame, before the object's own motion: the
+        contact's, moved by its sweep (the outline keeps the contact's axis)."""
+        return np.asarray(contact.center, float) + state.sweep * np.asarray(contact.sweep_shift, float)
 
     def marker_positions(self, contact, state):
         """Where the markers are in this frame (the truth), from the reference grid."""
@@ -216,8 +215,8 @@ class GelSightRenderer:
         e = self.effects
         # The gel turns about the grasp point; what is pressed is the outline's inside, wherever it has swept to.
         center = np.asarray(contact.center, float)
-        outline_center, outline_angle = self.outline(contact, state)
-        rho = self._norm_radius(p, outline_center, outline_angle, contact.half_length, contact.half_width,
+        outline_center = self.outline_center(contact, state)
+        rho = self._norm_radius(p, outline_center, contact.axis_angle, contact.half_length, contact.half_width,
                                 contact.shape)
         inside = rho <= 1.0
         u = np.zeros_like(p)
@@ -258,11 +257,11 @@ class GelSightRenderer:
         if contact is None or state.press <= 0.0:
             return None
         c = self.config
-        center, angle = self.outline(contact, state)
+        center = self.outline_center(contact, state)
         # The object turns about the grasp point and carries the outline with it.
         grasp = np.asarray(contact.center, float)
         center = grasp + _rotation(state.object_angle) @ (center - grasp) + np.asarray(state.object_shift, float)
-        angle = angle + state.object_angle
+        angle = contact.axis_angle + state.object_angle
         ext_x = abs(contact.half_length * math.cos(angle)) + abs(contact.half_width * math.sin(angle)) + 4
         ext_y = abs(contact.half_length * math.sin(angle)) + abs(contact.half_width * math.cos(angle)) + 4
         x0, x1 = max(0, int(center[0] - ext_x)), min(c.width, int(center[0] + ext_x) + 2)
