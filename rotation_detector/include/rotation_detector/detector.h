@@ -263,9 +263,10 @@ private:
   void measure(Result& r, double stamp);
   /// The turn of the contact map's edge direction since stable contact (Result::edge_angle, edge_coherence).
   void measureEdge(Result& r);
-  /// The rigid fit (or the paper's vote) of the contact markers: the angle and whether it counts as a rotation.
+  /// The contact markers' angle from their rigid fit @p fit (angle standard deviation @p sigma), or the paper's vote,
+  /// and whether it counts as a rotation.
   void measureMarkers(Result& r, const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to,
-                      const std::vector<double>& weights, const std::vector<cv::Point2d>& m0, double& angle,
+                      const std::vector<cv::Point2d>& m0, const RigidFit& fit, double sigma, double& angle,
                       bool& rotation_seen) const;
   /// The paper's onset: enough contact markers moved far enough or turned their direction.
   bool paperOnset(const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to,

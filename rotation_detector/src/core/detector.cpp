@@ -705,17 +705,23 @@ void RotationDetector::measure(Result& r, double stamp)
   const double interval =
       measured_stamp_ > 0 && stamp > measured_stamp_ ? std::min(0.5, stamp - measured_stamp_) : 0.04;
   measured_stamp_ = stamp;
-  // Once the object turns (ROTATING), the dots, which turn with the gel, lag it and pull the registration towards the
-  // gel's angle (under slip by up to a fifth on a contact of a few markers): their pixels are left out. Before, they
-  // sit where the template has them, and leaving them out would only add noise from their masks' edges.
-  const cv::Mat& valid = r.state == State::kRotating ? contact_.smallValid() : cv::Mat();
+  // The contact markers' rigid fit: the marker method's angle, and in every method whether the gel has started to
+  // turn (its angle over the rigid onset angle and three of its standard deviations).
+  const RigidFit gel = from.size() >= 2 ? fitRigid(from, to, weights, config_.outlier * markers_.spacing()) : RigidFit();
+  const double gel_sigma = rigidAngleSigma(from, weights, gel);
+  const bool gel_turning = gel.valid && std::abs(gel.angle) >= std::max(config_.onset_angle, 3.0 * gel_sigma);
+  // Once the gel turns (or the state is ROTATING), the dots, which turn with the gel, lag the object under slip and
+  // pull the registration towards the gel's angle (on a contact of a few markers it then never reaches an onset):
+  // their pixels are left out. Before, they sit where the template has them, and leaving them out would only add
+  // noise from their masks' edges.
+  const cv::Mat& valid = r.state == State::kRotating || gel_turning ? contact_.smallValid() : cv::Mat();
   const bool imprint =
       imprint_.track(contact_.small(), valid, config_.min_imprint_quality, config_.imprint_max_rate * interval,
                      r.imprint_angle, r.imprint_sigma, r.imprint_quality);
   if (use_markers_ && r.contact_markers >= 2)
   {
     r.method = Method::kMarkers;
-    measureMarkers(r, from, to, weights, m0, angle, rotation_seen);
+    measureMarkers(r, from, to, m0, gel, gel_sigma, angle, rotation_seen);
   }
   else if (imprint)
   {
@@ -763,15 +769,14 @@ void RotationDetector::measureEdge(Result& r)
 }
 
 void RotationDetector::measureMarkers(Result& r, const std::vector<cv::Point2d>& from,
-                                      const std::vector<cv::Point2d>& to, const std::vector<double>& weights,
-                                      const std::vector<cv::Point2d>& m0, double& angle, bool& rotation_seen) const
+                                      const std::vector<cv::Point2d>& to, const std::vector<cv::Point2d>& m0,
+                                      const RigidFit& fit, double sigma, double& angle, bool& rotation_seen) const
 {
   if (config_.estimator == Estimator::kRigid)
   {
-    const RigidFit fit = fitRigid(from, to, weights, config_.outlier * markers_.spacing());
     angle = fit.angle;
     r.marker_angle = angle;
-    r.marker_sigma = rigidAngleSigma(from, weights, fit);
+    r.marker_sigma = sigma;
     r.center_of_rotation = fit.hasCenter(0.5 * M_PI / 180.0) ? fit.center() : fit.centroid_from;
     const AngleVote vote = voteAngle(from, to, r.center_of_rotation);
     r.direction_confidence =
