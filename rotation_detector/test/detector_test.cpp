@@ -172,6 +172,24 @@ TEST(Detector, RotationalSlipFollowsTheImprint)
   EXPECT_NEAR(r.back().angle, 12.0 * kDeg, 1.0 * kDeg);
 }
 
+TEST(Detector, SlipUnderAContactOfAFewMarkersIsFollowed)
+{
+  // A small, faint contact with three markers in it: the contour method. The gel saturates (its dots turn by a sixth
+  // of the object's angle, 2 deg) while the object turns on to 12 deg: the object's turn is reported, and raises
+  // `unstable`. (This gel's imprint is a crisp rectangle, which the registration follows with the dots in it too; on
+  // the rendered grasps they held it at the gel's angle until they were left out from the gel's first turn.)
+  Gel gel;
+  gel.scaleContact(0.55);
+  gel.dot_share = 1.0 / 6.0;
+  gel.imprint_lift = 12;
+  RotationDetector d;
+  const auto r = grasp(d, gel, 20, turning(0.6 * kDeg));
+  EXPECT_EQ(r.back().method, Method::kContour);
+  EXPECT_EQ(r.back().state, State::kRotating);
+  EXPECT_NEAR(r.back().angle, 12.0 * kDeg, 1.5 * kDeg);
+  EXPECT_TRUE(r.back().unstable);
+}
+
 TEST(Detector, AnOutlineMovingOverTheGelIsNotRotationalSlip)
 {
   // The object (and the gel's dots with it) turns 3 deg; its outline moves on by 0.8 spacings across the gel, as a

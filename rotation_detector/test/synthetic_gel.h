@@ -47,6 +47,8 @@ public:
   /// outline moving over the gel (a mat peeling off); a turn is the object turning on under the gel.
   double outline_turn = 0.0;
   cv::Point2d outline_shift;
+  /// > 0: the imprint is the gel this many grey levels brighter (a faint one), not the default flat colour.
+  int imprint_lift = 0;
 
   cv::Mat frame(bool touching, double angle = 0.0, cv::Point2d shift = {}, double spread = 0.0, unsigned seed = 0)
   {
@@ -65,7 +67,16 @@ public:
       cv::Point2f p[4];
       imprint.points(p);
       std::vector<cv::Point> poly(p, p + 4);
-      cv::fillConvexPoly(img, poly, cv::Scalar(185, 170, 150), cv::LINE_AA);
+      if (imprint_lift > 0)
+      {
+        cv::Mat lift = cv::Mat::zeros(img.size(), CV_8UC3);
+        cv::fillConvexPoly(lift, poly, cv::Scalar::all(imprint_lift), cv::LINE_AA);
+        img += lift;
+      }
+      else
+      {
+        cv::fillConvexPoly(img, poly, cv::Scalar(185, 170, 150), cv::LINE_AA);
+      }
     }
     for (const auto& d : dots_)
     {
