@@ -88,7 +88,9 @@ struct DetectorConfig
   int hard_stable_frames = 30;  ///< stable contact at the latest (hard stable contact)
   double stable_motion = 0.2;   ///< px/frame: contact markers this still (and this steady) are stable
 
-  double onset_angle = 0.35 * M_PI / 180.0;  ///< rigid: |angle| that starts ROTATING
+  /// Rigid: |angle| that starts ROTATING. The contact markers' fit over it (and 3 sigma) is also the gel turning,
+  /// from which the imprint registration leaves the dots' pixels out.
+  double onset_angle = 0.35 * M_PI / 180.0;
   double onset_translation = 0.12;           ///< share of the grid spacing the contact must shift for TRANSLATING
   int onset_frames = 2;                      ///< consecutive frames over an onset threshold (debounce)
   double paper_onset_vector_angle = 8.0 * M_PI / 180.0;  ///< paper: angle between d1 = Ms - M0 and d2 = Mc - M0

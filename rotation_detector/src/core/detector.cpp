@@ -707,7 +707,8 @@ void RotationDetector::measure(Result& r, double stamp)
   measured_stamp_ = stamp;
   // The contact markers' rigid fit: the marker method's angle, and in every method whether the gel has started to
   // turn (its angle over the rigid onset angle and three of its standard deviations).
-  const RigidFit gel = from.size() >= 2 ? fitRigid(from, to, weights, config_.outlier * markers_.spacing()) : RigidFit();
+  const RigidFit gel =
+      from.size() >= 2 ? fitRigid(from, to, weights, config_.outlier * markers_.spacing()) : RigidFit();
   const double gel_sigma = rigidAngleSigma(from, weights, gel);
   const bool gel_turning = gel.valid && std::abs(gel.angle) >= std::max(config_.onset_angle, 3.0 * gel_sigma);
   // Once the gel turns (or the state is ROTATING), the dots, which turn with the gel, lag the object under slip and
