@@ -91,8 +91,8 @@ struct DetectorConfig
   /// Rigid: |angle| that starts ROTATING. The contact markers' fit over it (and 3 sigma) is also the gel turning,
   /// from which the imprint registration leaves the dots' pixels out.
   double onset_angle = 0.35 * M_PI / 180.0;
-  double onset_translation = 0.12;           ///< share of the grid spacing the contact must shift for TRANSLATING
-  int onset_frames = 2;                      ///< consecutive frames over an onset threshold (debounce)
+  double onset_translation = 0.12;  ///< share of the grid spacing the contact must shift for TRANSLATING
+  int onset_frames = 2;             ///< consecutive frames over an onset threshold (debounce)
   double paper_onset_vector_angle = 8.0 * M_PI / 180.0;  ///< paper: angle between d1 = Ms - M0 and d2 = Mc - M0
   double paper_onset_magnitude = 0.8;                    ///< paper: px of |Mc - Ms|
   double paper_onset_fraction = 0.5;                     ///< paper: share of contact markers over a threshold
