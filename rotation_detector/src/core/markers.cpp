@@ -153,7 +153,8 @@ std::vector<Blob> MarkerDetector::detect(const cv::Mat& gray, cv::Mat* dot_mask)
   }
   // Grana's block-based labelling (BBDT), named rather than left to OpenCV's default: pinned to one core, the dot
   // detection of a 640x480 frame took 2.56 ms with the default (Debian's OpenCV 4.6) and 1.37 ms with it. The
-  // components, and so the dots found, are the same.
+  // components, and so the dots found, are the same (BBDT may number them in another order; the per-grasp results
+  // of the held-out harder set are equal).
   const int n = cv::connectedComponentsWithStats(mask_, labels_, stats_, centroids_, 8, CV_32S, cv::CCL_GRANA);
 
   const double min_area = config_.min_area > 0 ? config_.min_area : (learnt_ ? min_area_ : 4.0);
