@@ -190,6 +190,45 @@ TEST(Detector, SlipUnderAContactOfAFewMarkersIsFollowed)
   EXPECT_TRUE(r.back().unstable);
 }
 
+TEST(Detector, AFewMarkersMeasureTheTurnWhereTheImprintIsRefused)
+{
+  // A small contact, three markers inside (the contour method), gel and object turning together to 8 deg, and an
+  // imprint registration that is refused in every frame (a rate limit no turn passes, as a registration that keeps
+  // jumping between minima would be): the markers measure the turn. Before, nothing was measured: the angle stayed
+  // at the last registration's, and the grasp was never reported unstable.
+  Gel gel;
+  gel.scaleContact(0.55);
+  RotationDetector d;
+  DetectorConfig c;
+  c.imprint_max_rate = 1e-4;
+  d.setConfig(c);
+  const auto r = grasp(d, gel, 20, turning(0.4 * kDeg));
+  EXPECT_EQ(r.back().contact_markers, 3);
+  EXPECT_EQ(r.back().method, Method::kMarkers);
+  EXPECT_EQ(r.back().state, State::kRotating);
+  EXPECT_NEAR(r.back().angle, 8.0 * kDeg, 1.0 * kDeg);
+  EXPECT_TRUE(r.back().unstable);
+}
+
+TEST(Detector, AFewMarkersAndTheImprintAgreeingAreFused)
+{
+  // The same contact turning with the gel, its imprint registered: both measure the turn, and the angle reported is
+  // their inverse-variance mean (between the two, the markers' fit reported beside it).
+  Gel gel;
+  gel.scaleContact(0.55);
+  RotationDetector d;
+  const auto r = grasp(d, gel, 20, turning(0.4 * kDeg));
+  const Result& x = r.back();
+  EXPECT_EQ(x.method, Method::kContour);
+  EXPECT_GT(x.marker_sigma, 0.0);
+  EXPECT_NEAR(x.marker_angle, 8.0 * kDeg, 1.0 * kDeg);
+  EXPECT_GE(x.angle, std::min(x.marker_angle, x.imprint_angle) - 1e-9);
+  EXPECT_LE(x.angle, std::max(x.marker_angle, x.imprint_angle) + 1e-9);
+  const double wm = 1.0 / (x.marker_sigma * x.marker_sigma), wi = 1.0 / (x.imprint_sigma * x.imprint_sigma);
+  EXPECT_NEAR(x.angle, (wm * x.marker_angle + wi * x.imprint_angle) / (wm + wi), 1e-9);
+  EXPECT_NEAR(x.angle, 8.0 * kDeg, 1.0 * kDeg);
+}
+
 TEST(Detector, AnOutlineMovingOverTheGelIsNotRotationalSlip)
 {
   // The object (and the gel's dots with it) turns 3 deg; its outline moves on by 0.8 spacings across the gel, as a

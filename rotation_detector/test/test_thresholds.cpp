@@ -34,6 +34,7 @@ TEST(Thresholds, DefaultsAreTheCoresDefaults)
   EXPECT_NEAR(from_table.contour_onset_angle, core.contour_onset_angle, 1e-15);
   EXPECT_NEAR(from_table.slip_margin, core.slip_margin, 1e-15);
   EXPECT_NEAR(from_table.slip_check_angle, core.slip_check_angle, 1e-15);
+  EXPECT_DOUBLE_EQ(from_table.slip_sigmas, core.slip_sigmas);
   EXPECT_DOUBLE_EQ(from_table.min_imprint_quality, core.min_imprint_quality);
   EXPECT_NEAR(from_table.imprint_max_rate, core.imprint_max_rate, 1e-15);
   EXPECT_DOUBLE_EQ(from_table.stick_depth, core.stick_depth);

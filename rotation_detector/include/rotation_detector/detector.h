@@ -102,7 +102,12 @@ struct DetectorConfig
   double contour_onset_angle = 1.0 * M_PI / 180.0;
   double slip_margin = 2.0 * M_PI / 180.0;       ///< contour turning this much beyond the markers: rotational slip
   double slip_check_angle = 2.0 * M_PI / 180.0;  ///< markers' |angle| from which the imprint is checked for slip
-  double min_imprint_quality = 0.5;              ///< correlation of the imprint with the stable one to use it
+  /// Contour method with 3 or more markers inside: standard deviations (the imprint's and the markers' combined)
+  /// the imprint must turn beyond the markers, on top of slip_margin, for rotational slip; short of it the two are
+  /// fused (inverse variances, where they agree within as much), past it the imprint alone carries the rest of the
+  /// contact.
+  double slip_sigmas = 2.0;
+  double min_imprint_quality = 0.5;  ///< correlation of the imprint with the stable one to use it
   /// rad/s the object can turn at most: an imprint registration turning further from one frame to the next has
   /// slipped into another minimum of its correlation and is refused (0 = off). Pi: half a turn per second.
   double imprint_max_rate = M_PI;
@@ -274,6 +279,12 @@ private:
   bool paperOnset(const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to,
                   const std::vector<cv::Point2d>& m0) const;
   /// Rotational slip (the imprint turns on beyond the markers) or, both seeing the same turn, their fusion.
+  /// Contour method: the imprint's angle fused with the few contact markers' fit (where they agree and the object
+  /// has not slipped); returns the standard deviation of @p angle.
+  double fuseFewMarkers(Result& r, const RigidFit& gel, double gel_sigma, double& angle);
+  /// Enough contact markers (3), with a valid fit, to measure the gel's turn on a contact too small for the marker
+  /// method.
+  static bool fewMarkersUsable(const Result& r, const RigidFit& gel, double gel_sigma);
   void fuseImprint(Result& r, double& angle) const;
   /// STABLE -> ROTATING / TRANSLATING at the onset, the reported angle and the latched `unstable`.
   /// @p sure: a contour turn past 3 sigma, whose onset needs no second frame.
@@ -324,6 +335,7 @@ private:
   cv::Point2d stable_centroid_;
   double stable_edge_ = 0.0;  // the edge direction at stable contact (rad)
   bool stable_edge_valid_ = false;
+  bool few_slip_ = false;        // the contour method saw the object slip under the gel in this contact
   double edge_turn_ = 0.0;       // the last frame's turn of it, to follow it past +-90 deg
   double measured_stamp_ = 0.0;  // of the last frame measured (0: none since stable contact)
 

@@ -134,6 +134,7 @@ inline bool toCore(const ThresholdsConfig& c, DetectorConfig& out, std::string& 
   out.contour_onset_angle = c.contour_onset_angle_deg * kRad;
   out.slip_margin = c.slip_margin_deg * kRad;
   out.slip_check_angle = c.slip_check_angle_deg * kRad;
+  out.slip_sigmas = c.slip_sigmas;
   out.min_imprint_quality = c.min_imprint_quality;
   out.imprint_max_rate = c.imprint_max_rate_deg * kRad;
   out.stick_depth = c.stick_depth;

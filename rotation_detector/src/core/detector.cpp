@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -116,6 +115,8 @@ std::string DetectorConfig::validate() const
     e << "paper_onset_fraction must be in (0, 1]";
   else if (min_contact_markers < 2)
     e << "min_contact_markers must be >= 2";
+  else if (!(slip_sigmas >= 0 && slip_sigmas <= 10))
+    e << "slip_sigmas must be in [0, 10]";
   else if (!(imprint_max_rate >= 0))
     e << "imprint_max_rate must be >= 0 rad/s (0 = off)";
   else if (!(outlier > 0))
@@ -647,6 +648,7 @@ void RotationDetector::enterStable(double stamp)
     imprint_.start(contact_.mask(), contact_.small(), contact_.scale(), mapKernel());
   }
   onset_run_ = 0;
+  few_slip_ = false;
 }
 
 int RotationDetector::mapKernel() const
@@ -731,10 +733,23 @@ void RotationDetector::measure(Result& r, double stamp)
     angle = r.imprint_angle;
     r.center_of_rotation = stable_centroid_;
     r.direction_confidence = 1.0;
+    const double sigma = fuseFewMarkers(r, gel, gel_sigma, angle);
     // No onset from noise: the turn must stand out of its own uncertainty, three standard deviations in one frame
     // or 2.5 in onset_frames frames in a row.
-    rotation_seen = std::abs(angle) >= std::max(config_.contour_onset_angle, 2.5 * r.imprint_sigma);
-    sure = std::abs(angle) >= std::max(config_.contour_onset_angle, 3.0 * r.imprint_sigma);
+    rotation_seen = std::abs(angle) >= std::max(config_.contour_onset_angle, 2.5 * sigma);
+    sure = std::abs(angle) >= std::max(config_.contour_onset_angle, 3.0 * sigma);
+  }
+  else if (!few_slip_ && fewMarkersUsable(r, gel, gel_sigma))
+  {
+    // No imprint (its registration lost or refused), but markers inside that have not seen the object slip under
+    // them: their turn, however few (a rotation seen stands, a new one must stand out of their noise).
+    r.method = Method::kMarkers;
+    angle = r.marker_angle = gel.angle;
+    r.marker_sigma = gel_sigma;
+    r.center_of_rotation = gel.hasCenter(0.5 * M_PI / 180.0) ? gel.center() : gel.centroid_from;
+    r.direction_confidence = 1.0;
+    rotation_seen =
+        r.state == State::kRotating || std::abs(angle) >= std::max(config_.contour_onset_angle, 3.0 * gel_sigma);
   }
   else
   {
@@ -832,6 +847,43 @@ void RotationDetector::fuseImprint(Result& r, double& angle) const
     const double wm = 1.0 / (r.marker_sigma * r.marker_sigma), wi = 1.0 / (r.imprint_sigma * r.imprint_sigma);
     angle = (wm * angle + wi * r.imprint_angle) / (wm + wi);
   }
+}
+
+double RotationDetector::fuseFewMarkers(Result& r, const RigidFit& gel, double gel_sigma, double& angle)
+{
+  // Too few markers to carry the measurement, but some inside: their rigid fit still says how far the gel has
+  // turned. Where the imprint agrees with it, the object has not slipped under the gel and the two measure the same
+  // turn: weighted by the inverse of their variances (alone, the registration of a near-round imprint flips between
+  // minima several degrees apart, and a steady bias of a few degrees on a pressed ellipse raised a false onset).
+  if (!fewMarkersUsable(r, gel, gel_sigma) || !(r.imprint_sigma > 0))
+  {
+    return r.imprint_sigma;
+  }
+  r.marker_angle = gel.angle;
+  r.marker_sigma = gel_sigma;
+  // Rotational slip: the imprint beyond the markers, in their direction (or from a gel that has barely turned), by
+  // slip_margin and slip_sigmas of the two's combined standard deviation. Once slipping, the object turns on under
+  // the gel for the rest of the contact: the imprint alone. Nor are the two fused where they disagree by as much
+  // the other way: rim markers of a contact this small can move unlike the object (an outline moving over them).
+  const double both = std::hypot(r.imprint_sigma, gel_sigma);
+  const double margin = config_.slip_margin + config_.slip_sigmas * both;
+  const bool along = (r.imprint_angle > 0) == (gel.angle > 0) || std::abs(gel.angle) < both;
+  few_slip_ = few_slip_ || (along && std::abs(r.imprint_angle) - std::abs(gel.angle) > margin);
+  if (few_slip_ || std::abs(r.imprint_angle - gel.angle) > margin)
+  {
+    return r.imprint_sigma;
+  }
+  const double wm = 1.0 / (gel_sigma * gel_sigma), wi = 1.0 / (r.imprint_sigma * r.imprint_sigma);
+  angle = (wm * gel.angle + wi * r.imprint_angle) / (wm + wi);
+  return 1.0 / std::sqrt(wm + wi);
+}
+
+bool RotationDetector::fewMarkersUsable(const Result& r, const RigidFit& gel, double gel_sigma)
+{
+  // Two markers fix a rigid motion all but exactly: their residual, and so their sigma, says nothing of how well
+  // they follow the object (on the second tuning set, two rim markers read +2.5 deg while the gel turned -1.7).
+  constexpr int kMinMarkers = 3;
+  return r.contact_markers >= kMinMarkers && gel.valid && gel_sigma > 0 && std::isfinite(gel_sigma);
 }
 
 void RotationDetector::decide(Result& r, double angle, bool rotation_seen, bool sure, bool shifted, double stamp)
