@@ -172,6 +172,26 @@ TEST(Detector, RotationalSlipFollowsTheImprint)
   EXPECT_NEAR(r.back().angle, 12.0 * kDeg, 1.0 * kDeg);
 }
 
+namespace
+{
+/// A small contact with three markers in it (the contour method's), turned by @p step (rad) more each frame for 20
+/// frames.
+std::vector<Result> smallContactTurning(RotationDetector& d, Gel& gel, double step)
+{
+  gel.scaleContact(0.55);
+  return grasp(d, gel, 20, turning(step));
+}
+
+/// @p x is measured by @p method, ROTATING at @p deg +- @p tolerance, and unstable.
+void expectTurnReported(const Result& x, Method method, double deg, double tolerance)
+{
+  EXPECT_EQ(x.method, method);
+  EXPECT_EQ(x.state, State::kRotating);
+  EXPECT_NEAR(x.angle, deg * kDeg, tolerance * kDeg);
+  EXPECT_TRUE(x.unstable);
+}
+}  // namespace
+
 TEST(Detector, SlipUnderAContactOfAFewMarkersIsFollowed)
 {
   // A small, faint contact with three markers in it: the contour method. The gel saturates (its dots turn by a sixth
@@ -179,15 +199,10 @@ TEST(Detector, SlipUnderAContactOfAFewMarkersIsFollowed)
   // `unstable`. (This gel's imprint is a crisp rectangle, which the registration follows with the dots in it too; on
   // the rendered grasps they held it at the gel's angle until they were left out from the gel's first turn.)
   Gel gel;
-  gel.scaleContact(0.55);
   gel.dot_share = 1.0 / 6.0;
   gel.imprint_lift = 12;
   RotationDetector d;
-  const auto r = grasp(d, gel, 20, turning(0.6 * kDeg));
-  EXPECT_EQ(r.back().method, Method::kContour);
-  EXPECT_EQ(r.back().state, State::kRotating);
-  EXPECT_NEAR(r.back().angle, 12.0 * kDeg, 1.5 * kDeg);
-  EXPECT_TRUE(r.back().unstable);
+  expectTurnReported(smallContactTurning(d, gel, 0.6 * kDeg).back(), Method::kContour, 12.0, 1.5);
 }
 
 TEST(Detector, AFewMarkersMeasureTheTurnWhereTheImprintIsRefused)
@@ -197,17 +212,13 @@ TEST(Detector, AFewMarkersMeasureTheTurnWhereTheImprintIsRefused)
   // jumping between minima would be): the markers measure the turn. Before, nothing was measured: the angle stayed
   // at the last registration's, and the grasp was never reported unstable.
   Gel gel;
-  gel.scaleContact(0.55);
   RotationDetector d;
   DetectorConfig c;
   c.imprint_max_rate = 1e-4;
   d.setConfig(c);
-  const auto r = grasp(d, gel, 20, turning(0.4 * kDeg));
-  EXPECT_EQ(r.back().contact_markers, 3);
-  EXPECT_EQ(r.back().method, Method::kMarkers);
-  EXPECT_EQ(r.back().state, State::kRotating);
-  EXPECT_NEAR(r.back().angle, 8.0 * kDeg, 1.0 * kDeg);
-  EXPECT_TRUE(r.back().unstable);
+  const Result x = smallContactTurning(d, gel, 0.4 * kDeg).back();
+  EXPECT_EQ(x.contact_markers, 3);
+  expectTurnReported(x, Method::kMarkers, 8.0, 1.0);
 }
 
 TEST(Detector, AFewMarkersAndTheImprintAgreeingAreFused)
@@ -215,10 +226,8 @@ TEST(Detector, AFewMarkersAndTheImprintAgreeingAreFused)
   // The same contact turning with the gel, its imprint registered: both measure the turn, and the angle reported is
   // their inverse-variance mean (between the two, the markers' fit reported beside it).
   Gel gel;
-  gel.scaleContact(0.55);
   RotationDetector d;
-  const auto r = grasp(d, gel, 20, turning(0.4 * kDeg));
-  const Result& x = r.back();
+  const Result x = smallContactTurning(d, gel, 0.4 * kDeg).back();
   EXPECT_EQ(x.method, Method::kContour);
   EXPECT_GT(x.marker_sigma, 0.0);
   EXPECT_NEAR(x.marker_angle, 8.0 * kDeg, 1.0 * kDeg);
