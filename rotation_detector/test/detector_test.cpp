@@ -496,6 +496,9 @@ TEST(Config, BadValuesAreNamed)
   c = DetectorConfig();
   c.expected_markers = -3;
   EXPECT_NE(c.validate().find("expected_markers"), std::string::npos);
+  c = DetectorConfig();
+  c.slip_sigmas = std::nan("");
+  EXPECT_NE(c.validate().find("slip_sigmas"), std::string::npos);
   EXPECT_EQ(DetectorConfig().validate(), "");
 }
 

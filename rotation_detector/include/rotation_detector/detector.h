@@ -278,13 +278,13 @@ private:
   /// The paper's onset: enough contact markers moved far enough or turned their direction.
   bool paperOnset(const std::vector<cv::Point2d>& from, const std::vector<cv::Point2d>& to,
                   const std::vector<cv::Point2d>& m0) const;
-  /// Rotational slip (the imprint turns on beyond the markers) or, both seeing the same turn, their fusion.
   /// Contour method: the imprint's angle fused with the few contact markers' fit (where they agree and the object
   /// has not slipped); returns the standard deviation of @p angle.
   double fuseFewMarkers(Result& r, const RigidFit& gel, double gel_sigma, double& angle);
   /// Enough contact markers (3), with a valid fit, to measure the gel's turn on a contact too small for the marker
   /// method.
   static bool fewMarkersUsable(const Result& r, const RigidFit& gel, double gel_sigma);
+  /// Rotational slip (the imprint turns on beyond the markers) or, both seeing the same turn, their fusion.
   void fuseImprint(Result& r, double& angle) const;
   /// STABLE -> ROTATING / TRANSLATING at the onset, the reported angle and the latched `unstable`.
   /// @p sure: a contour turn past 3 sigma, whose onset needs no second frame.
