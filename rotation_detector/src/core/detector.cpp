@@ -13,6 +13,28 @@
 
 namespace rotation_detector
 {
+namespace
+{
+/// Two measurements of one angle, weighted by the inverse of their variances.
+struct Fused
+{
+  double angle;
+  double sigma;
+};
+
+Fused inverseVarianceMean(double a, double sigma_a, double b, double sigma_b)
+{
+  const double wa = 1.0 / (sigma_a * sigma_a), wb = 1.0 / (sigma_b * sigma_b);
+  return { (wa * a + wb * b) / (wa + wb), 1.0 / std::sqrt(wa + wb) };
+}
+
+/// The rigid fit's centre of rotation where its turn defines one (0.5 deg), else the markers' centroid.
+cv::Point2d rotationCentre(const RigidFit& fit)
+{
+  return fit.hasCenter(0.5 * M_PI / 180.0) ? fit.center() : fit.centroid_from;
+}
+}  // namespace
+
 const char* toString(State state)
 {
   switch (state)
@@ -747,7 +769,7 @@ void RotationDetector::measure(Result& r, double stamp)
     r.method = Method::kMarkers;
     angle = r.marker_angle = gel.angle;
     r.marker_sigma = gel_sigma;
-    r.center_of_rotation = gel.hasCenter(0.5 * M_PI / 180.0) ? gel.center() : gel.centroid_from;
+    r.center_of_rotation = rotationCentre(gel);
     r.direction_confidence = 1.0;
     rotation_seen =
         r.state == State::kRotating || std::abs(angle) >= std::max(config_.contour_onset_angle, 3.0 * gel_sigma);
@@ -794,7 +816,7 @@ void RotationDetector::measureMarkers(Result& r, const std::vector<cv::Point2d>&
     angle = fit.angle;
     r.marker_angle = angle;
     r.marker_sigma = sigma;
-    r.center_of_rotation = fit.hasCenter(0.5 * M_PI / 180.0) ? fit.center() : fit.centroid_from;
+    r.center_of_rotation = rotationCentre(fit);
     const AngleVote vote = voteAngle(from, to, r.center_of_rotation);
     r.direction_confidence =
         vote.valid ? (std::signbit(vote.angle) == std::signbit(angle) ? vote.confidence : 1.0 - vote.confidence) : 0.0;
@@ -845,8 +867,7 @@ void RotationDetector::fuseImprint(Result& r, double& angle) const
   {
     // Both see the same turn: the markers (whose rim lags) and the imprint (weak on a round, smooth one),
     // weighted by the inverse of their variances (the rigid estimator only). The onset stays the markers'.
-    const double wm = 1.0 / (r.marker_sigma * r.marker_sigma), wi = 1.0 / (r.imprint_sigma * r.imprint_sigma);
-    angle = (wm * angle + wi * r.imprint_angle) / (wm + wi);
+    angle = inverseVarianceMean(angle, r.marker_sigma, r.imprint_angle, r.imprint_sigma).angle;
   }
 }
 
@@ -874,9 +895,9 @@ double RotationDetector::fuseFewMarkers(Result& r, const RigidFit& gel, double g
   {
     return r.imprint_sigma;
   }
-  const double wm = 1.0 / (gel_sigma * gel_sigma), wi = 1.0 / (r.imprint_sigma * r.imprint_sigma);
-  angle = (wm * gel.angle + wi * r.imprint_angle) / (wm + wi);
-  return 1.0 / std::sqrt(wm + wi);
+  const Fused fused = inverseVarianceMean(gel.angle, gel_sigma, r.imprint_angle, r.imprint_sigma);
+  angle = fused.angle;
+  return fused.sigma;
 }
 
 bool RotationDetector::fewMarkersUsable(const Result& r, const RigidFit& gel, double gel_sigma)
