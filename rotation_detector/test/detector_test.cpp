@@ -172,6 +172,30 @@ TEST(Detector, RotationalSlipFollowsTheImprint)
   EXPECT_NEAR(r.back().angle, 12.0 * kDeg, 1.0 * kDeg);
 }
 
+TEST(Detector, AfterRotationalSlipALostImprintDoesNotFallBackOnTheGel)
+{
+  // The same slip to 12 deg, then the object jumps to 32 deg in one frame, further than it can turn (a registration
+  // refused, as one lost on a deforming mat): the gel's dots, at a third of it (10.7 deg), measure the gel the object
+  // has slipped past, not the object. The angle measured on the object stands; before, the markers' was reported.
+  Gel gel;
+  gel.dot_share = 1.0 / 3.0;
+  RotationDetector d;
+  const auto r = grasp(d, gel, 26,
+                       [](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         a = (k <= 20 ? 0.6 * k : 32.0) * kDeg;
+                         s = {};
+                         sp = 0;
+                       });
+  const Result& x = r.back();
+  EXPECT_NEAR(x.marker_angle, 32.0 / 3.0 * kDeg, 0.5 * kDeg);
+  EXPECT_EQ(x.imprint_quality, 0.0);  // not registered
+  EXPECT_EQ(x.state, State::kRotating);
+  EXPECT_NEAR(x.angle, r[r.size() - 7].angle, 1e-9);
+  EXPECT_NEAR(x.angle, 12.0 * kDeg, 1.0 * kDeg);
+  EXPECT_TRUE(x.unstable);
+}
+
 namespace
 {
 /// A small contact with three markers in it (the contour method's), turned by @p step (rad) more each frame for 20
@@ -730,4 +754,23 @@ TEST(ImprintRegistration, AJumpFurtherThanTheObjectCanTurnIsRefused)
   // ... and without the limit the same jump is taken.
   ASSERT_TRUE(reg.track(bar(14.0 * kDeg), cv::Mat(), 0.5, 0.0, angle, sigma, quality));
   EXPECT_NEAR(angle, 14.0 * kDeg, 0.5 * kDeg);
+}
+
+TEST(ImprintRegistration, AnImprintThatChangesItsShapeAsItTurnsIsFollowedFromFrameToFrame)
+{
+  // A bar that narrows from 14 to 3 px across while it turns to 36 deg (a mat deforming as it twists): against the
+  // stable contact's template the correlation falls under the quality asked for long before the end.
+  const auto bar = [](int k) { return barMap(1.5 * k * kDeg, 40, 14.0 - 0.45 * k, 30.0); };
+  cv::Mat mask;
+  cv::compare(bar(0), 15.0, mask, cv::CMP_GT);
+  ImprintRegistration reg;
+  ASSERT_TRUE(reg.start(mask, bar(0), 1.0, 5));
+  double angle = 0, sigma = 0, quality = 0;
+  for (int k = 1; k <= 24; ++k)
+  {
+    ASSERT_TRUE(reg.track(bar(k), cv::Mat(), 0.9, 5.0 * kDeg, angle, sigma, quality)) << "frame " << k;
+    EXPECT_NEAR(angle, 1.5 * k * kDeg, 1.0 * kDeg) << "frame " << k;
+  }
+  EXPECT_GT(reg.rekeyed(), 0);
+  EXPECT_GT(sigma, 0.0);
 }

@@ -115,6 +115,11 @@ public:
    * registration's standard deviations, of the last one's. A registration that turns further from one frame to the
    * next than the object can has fallen into another minimum of the correlation (a round or sweeping outline): it is
    * refused and the last warp kept, so that the next frame starts from the imprint's last true pose.
+   *
+   * Where the frame does not register against the template (the imprint has changed its shape since, or turned
+   * past the template's reach: a mat that deforms as it turns), it is registered against the last frame that did
+   * with a correlation of kKeyQuality or more (a key frame), under the same two tests; if it registers there, that frame's imprint becomes the template, the angle carries on
+   * from that frame's, and its variance is added to the new template's.
    */
   bool track(const cv::Mat& map, const cv::Mat& valid, double min_quality, double max_turn, double& angle,
              double& sigma, double& quality);
@@ -123,13 +128,32 @@ public:
   /// variance, for noise shared over @p kernel x @p kernel pixels.
   static double rotationInformation(const cv::Mat& map, double kernel);
 
+  /// Times the template was taken again from a later frame (track()) since start().
+  int rekeyed() const { return rekeyed_; }
+
 private:
-  cv::Mat template_;          // CV_32F, the contact's box of the map at stable contact
+  /// Takes the template from @p key (a frame's map) over @p box, with the information for @p kernel_ pixels of
+  /// smoothing; false where the box holds none.
+  bool setTemplate(const cv::Mat& key, const cv::Rect& box);
+  /// The box, in the key frame's map, that the template's warp covers there (clipped to the map).
+  cv::Rect keyBox() const;
+
+  /// Correlation from which a registered frame is good enough to become the template (a key frame).
+  static constexpr double kKeyQuality = 0.8;
+
+  cv::Mat template_;          // CV_32F, the contact's box of the map at stable contact (or at the last rekey)
   cv::Mat warp_;              // CV_32F 2x3, template -> current map, the last registration
+  cv::Mat key_map_;           // CV_32F, the map of the last frame registered with kKeyQuality (a copy)
+  cv::Mat key_warp_;          // its warp
+  double key_sigma_ = 0.0;    // rad, its angle's standard deviation, the template's own
   double information_ = 0.0;  // per unit noise variance: 1 / var(angle) of the registration
   double variance_ = 0.0;     // of the template's values
-  double sigma_ = 0.0;        // rad, standard deviation of the last registration's angle
-  double scale_ = 1.0;        // map / full size
+  double sigma_ = 0.0;        // rad, standard deviation of the last registration's angle, the template's own
+  double base_angle_ = 0.0;   // rad, the template's angle against the stable contact's (0 until a rekey)
+  double base_variance_ = 0.0;  // rad^2, its variance
+  double kernel_ = 1.0;         // px of the map, its smoothing
+  double scale_ = 1.0;          // map / full size
+  int rekeyed_ = 0;
   bool tracking_ = false;
 };
 

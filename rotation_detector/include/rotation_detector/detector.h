@@ -285,7 +285,7 @@ private:
   /// method.
   static bool fewMarkersUsable(const Result& r, const RigidFit& gel, double gel_sigma);
   /// Rotational slip (the imprint turns on beyond the markers) or, both seeing the same turn, their fusion.
-  void fuseImprint(Result& r, double& angle) const;
+  void fuseImprint(Result& r, double& angle);
   /// STABLE -> ROTATING / TRANSLATING at the onset, the reported angle and the latched `unstable`.
   /// @p sure: a contour turn past 3 sigma, whose onset needs no second frame.
   void decide(Result& r, double angle, bool rotation_seen, bool sure, bool shifted, double stamp);
@@ -335,7 +335,7 @@ private:
   cv::Point2d stable_centroid_;
   double stable_edge_ = 0.0;  // the edge direction at stable contact (rad)
   bool stable_edge_valid_ = false;
-  bool few_slip_ = false;        // the contour method saw the object slip under the gel in this contact
+  bool slip_ = false;            // the object was seen to slip under the gel in this contact
   double edge_turn_ = 0.0;       // the last frame's turn of it, to follow it past +-90 deg
   double measured_stamp_ = 0.0;  // of the last frame measured (0: none since stable contact)
 

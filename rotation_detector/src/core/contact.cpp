@@ -272,20 +272,42 @@ bool ImprintRegistration::start(const cv::Mat& mask, const cv::Mat& map, double 
       cv::Rect(static_cast<int>(full.x * scale) - margin, static_cast<int>(full.y * scale) - margin,
                static_cast<int>(full.width * scale) + 2 * margin, static_cast<int>(full.height * scale) + 2 * margin) &
       cv::Rect(0, 0, map.cols, map.rows);
+  scale_ = scale;
+  kernel_ = std::max(1.0, kernel * scale);
+  sigma_ = base_angle_ = base_variance_ = 0.0;
+  rekeyed_ = 0;
+  key_map_.release();
+  tracking_ = setTemplate(map, box);
+  return tracking_;
+}
+
+bool ImprintRegistration::setTemplate(const cv::Mat& key, const cv::Rect& box)
+{
   if (box.width < 8 || box.height < 8)
   {
     return false;
   }
-  template_ = map(box).clone();
+  cv::Mat templ = key(box).clone();
+  const double information = rotationInformation(templ, kernel_);
+  if (!(information > 0))
+  {
+    return false;
+  }
+  template_ = templ;
+  information_ = information;
   warp_ = (cv::Mat_<float>(2, 3) << 1, 0, box.x, 0, 1, box.y);
-  scale_ = scale;
-  sigma_ = 0.0;
-  information_ = rotationInformation(template_, std::max(1.0, kernel * scale));
   cv::Scalar mean, dev;
   cv::meanStdDev(template_, mean, dev);
   variance_ = dev[0] * dev[0];
-  tracking_ = information_ > 0;
-  return tracking_;
+  return true;
+}
+
+cv::Rect ImprintRegistration::keyBox() const
+{
+  const float w = static_cast<float>(template_.cols), h = static_cast<float>(template_.rows);
+  std::vector<cv::Point2f> corners = { { 0, 0 }, { w, 0 }, { 0, h }, { w, h } };
+  cv::transform(corners, corners, key_warp_);
+  return cv::boundingRect(corners) & cv::Rect(0, 0, key_map_.cols, key_map_.rows);
 }
 
 namespace
@@ -294,6 +316,21 @@ namespace
 double warpAngle(const cv::Mat& warp)
 {
   return std::atan2(warp.at<float>(1, 0), warp.at<float>(0, 0));
+}
+
+/// Enhanced correlation coefficient (Evangelidis and Psarakis 2008) of @p map against @p templ from @p warp, which
+/// it refines: the correlation, or -1 where it did not converge (a flat or vanished imprint).
+double correlate(const cv::Mat& templ, const cv::Mat& map, const cv::Mat& mask, cv::Mat& warp)
+{
+  try
+  {
+    return cv::findTransformECC(templ, map, warp, cv::MOTION_EUCLIDEAN,
+                                cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-4), mask, 3);
+  }
+  catch (const cv::Exception&)
+  {
+    return -1.0;
+  }
 }
 }  // namespace
 
@@ -333,38 +370,60 @@ bool ImprintRegistration::track(const cv::Mat& map, const cv::Mat& valid, double
   {
     return false;
   }
-  // Enhanced correlation coefficient (Evangelidis and Psarakis 2008): the rotation and shift that map the stable
-  // imprint onto this frame's, from the last one. Its correlation says whether the imprint is still the same.
+  // The rotation and shift that map the template onto this frame's imprint, from the last pose. Its correlation
+  // says whether the imprint is still the same; a pixel counts where most of what it was smoothed from is gel, not a
+  // dot.
+  cv::Mat mask;
+  if (!valid.empty())
+  {
+    cv::compare(valid, 0.5, mask, cv::CMP_GT);
+  }
+  const auto plausible = [&](double correlation, double turn)
+  {
+    return correlation >= min_quality &&
+           (max_turn <= 0 || std::abs(std::remainder(turn, 2 * M_PI)) <= max_turn + 3.0 * sigma_);
+  };
   cv::Mat warp = warp_.clone();
-  double correlation = 0.0;
-  try
+  double correlation = correlate(template_, map, mask, warp);
+  if (!plausible(correlation, warpAngle(warp) - warpAngle(warp_)))
   {
-    // A pixel counts where most of what it was smoothed from is gel, not a dot.
-    cv::Mat mask;
-    if (!valid.empty())
+    // Against the last frame registered well, from its pose: that frame's imprint is the template from now on.
+    if (key_map_.empty() || map.size() != key_map_.size())
     {
-      cv::compare(valid, 0.5, mask, cv::CMP_GT);
+      return false;
     }
-    correlation =
-        cv::findTransformECC(template_, map, warp, cv::MOTION_EUCLIDEAN,
-                             cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-4), mask, 3);
-  }
-  catch (const cv::Exception&)
-  {
-    return false;  // did not converge (a flat or vanished imprint)
-  }
-  const double turned = warpAngle(warp);
-  if (!(correlation >= min_quality) ||
-      (max_turn > 0 && std::abs(std::remainder(turned - warpAngle(warp_), 2 * M_PI)) > max_turn + 3.0 * sigma_))
-  {
-    return false;
+    const cv::Rect box = keyBox();
+    if (box.width < 8 || box.height < 8)
+    {
+      return false;
+    }
+    cv::Mat key_warp = (cv::Mat_<float>(2, 3) << 1, 0, box.x, 0, 1, box.y);
+    correlation = correlate(key_map_(box), map, mask, key_warp);
+    const double carried = base_angle_ + warpAngle(key_warp_), carried_variance = base_variance_ + key_sigma_ * key_sigma_;
+    if (correlation < kKeyQuality ||
+        !plausible(correlation, carried + warpAngle(key_warp) - (base_angle_ + warpAngle(warp_))) ||
+        !setTemplate(key_map_, box))
+    {
+      return false;
+    }
+    base_angle_ = carried;
+    base_variance_ = carried_variance;
+    warp = key_warp;
+    ++rekeyed_;
   }
   warp_ = warp;
   quality = correlation;
-  angle = turned;
+  angle = base_angle_ + warpAngle(warp);
   // The residual's share of the map's variance is 1 - rho^2 of the correlation.
   const double noise = std::max(1e-6, (1.0 - correlation * correlation) * variance_);
-  sigma = sigma_ = std::sqrt(noise / information_);
+  sigma_ = std::sqrt(noise / information_);
+  sigma = std::sqrt(base_variance_ + sigma_ * sigma_);
+  if (correlation >= kKeyQuality)
+  {
+    map.copyTo(key_map_);
+    warp.copyTo(key_warp_);
+    key_sigma_ = sigma_;
+  }
   return true;
 }
 

@@ -671,7 +671,7 @@ void RotationDetector::enterStable(double stamp)
     imprint_.start(contact_.mask(), contact_.small(), contact_.scale(), mapKernel());
   }
   onset_run_ = 0;
-  few_slip_ = false;
+  slip_ = false;
 }
 
 int RotationDetector::mapKernel() const
@@ -762,7 +762,7 @@ void RotationDetector::measure(Result& r, double stamp)
     rotation_seen = std::abs(angle) >= std::max(config_.contour_onset_angle, 2.5 * sigma);
     sure = std::abs(angle) >= std::max(config_.contour_onset_angle, 3.0 * sigma);
   }
-  else if (!few_slip_ && fewMarkersUsable(r, gel, gel_sigma))
+  else if (!slip_ && fewMarkersUsable(r, gel, gel_sigma))
   {
     // No imprint (its registration lost or refused), but markers inside that have not seen the object slip under
     // them: their turn, however few (a rotation seen stands, a new one must stand out of their noise).
@@ -784,6 +784,17 @@ void RotationDetector::measure(Result& r, double stamp)
   if (r.method == Method::kMarkers && imprint)
   {
     fuseImprint(r, angle);
+  }
+  else if (r.method == Method::kMarkers && slip_)
+  {
+    // The object has slipped under the gel, and its imprint is lost: the markers measure the gel it left behind.
+    // The last angle stands, unless the gel has turned further the same way (the object has turned at least as far).
+    if (!((angle > 0) == (r.angle > 0) && std::abs(angle) > std::abs(r.angle)))
+    {
+      angle = r.angle;
+      r.method = Method::kNone;
+    }
+    rotation_seen = rotation_seen || r.state == State::kRotating;
   }
   decide(r, angle, rotation_seen, sure, shift.magnitude >= config_.onset_translation * markers_.spacing(), stamp);
   measureEdge(r);
@@ -854,12 +865,14 @@ bool RotationDetector::paperOnset(const std::vector<cv::Point2d>& from, const st
   return !from.empty() && over >= config_.paper_onset_fraction * from.size();
 }
 
-void RotationDetector::fuseImprint(Result& r, double& angle) const
+void RotationDetector::fuseImprint(Result& r, double& angle)
 {
-  if (std::abs(angle) >= config_.slip_check_angle && (r.imprint_angle > 0) == (angle > 0) &&
-      std::abs(r.imprint_angle) - std::abs(angle) > config_.slip_margin)
+  slip_ = slip_ || (std::abs(angle) >= config_.slip_check_angle && (r.imprint_angle > 0) == (angle > 0) &&
+                    std::abs(r.imprint_angle) - std::abs(angle) > config_.slip_margin);
+  if (slip_)
   {
-    // Rotational slip: the object (its imprint) turns on while the gel's markers stay behind.
+    // Rotational slip: the object (its imprint) turns on while the gel's markers stay behind, for the rest of the
+    // contact.
     angle = r.imprint_angle;
     r.method = Method::kContour;
   }
@@ -890,8 +903,8 @@ double RotationDetector::fuseFewMarkers(Result& r, const RigidFit& gel, double g
   const double both = std::hypot(r.imprint_sigma, gel_sigma);
   const double margin = config_.slip_margin + config_.slip_sigmas * both;
   const bool along = (r.imprint_angle > 0) == (gel.angle > 0) || std::abs(gel.angle) < both;
-  few_slip_ = few_slip_ || (along && std::abs(r.imprint_angle) - std::abs(gel.angle) > margin);
-  if (few_slip_ || std::abs(r.imprint_angle - gel.angle) > margin)
+  slip_ = slip_ || (along && std::abs(r.imprint_angle) - std::abs(gel.angle) > margin);
+  if (slip_ || std::abs(r.imprint_angle - gel.angle) > margin)
   {
     return r.imprint_sigma;
   }
