@@ -8,6 +8,7 @@
 #include <random>
 
 #include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
 
 #include "rotation_detector/detector.h"
 #include "synthetic_gel.h"
@@ -773,4 +774,40 @@ TEST(ImprintRegistration, AnImprintThatChangesItsShapeAsItTurnsIsFollowedFromFra
   }
   EXPECT_GT(reg.rekeyed(), 0);
   EXPECT_GT(sigma, 0.0);
+}
+
+TEST(ImprintRegistration, AgreesWithOpenCVsEnhancedCorrelationCoefficient)
+{
+  // The registration's own ECC against cv::findTransformECC (MOTION_EUCLIDEAN, the same smoothing) on a bar turned
+  // and shifted, with dots masked out of the frame: the same angle, shift and correlation.
+  const cv::Mat start = barMap(0.0, 40, 12, 30.0);
+  cv::Mat mask;
+  cv::compare(start, 15.0, mask, cv::CMP_GT);
+  ImprintRegistration reg;
+  ASSERT_TRUE(reg.start(mask, start, 1.0, 5));
+  const cv::Mat frame = barMap(3.0 * kDeg, 40, 12, 30.0), shift = (cv::Mat_<float>(2, 3) << 1, 0, 1.5, 0, 1, -0.8);
+  cv::Mat moved;
+  cv::warpAffine(frame, moved, shift, frame.size());
+  cv::RNG rng(3);
+  cv::Mat noise(moved.size(), CV_32F);
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, 0.5);
+  moved += noise;
+  cv::Mat valid(moved.size(), CV_32F, cv::Scalar(1.0));
+  for (int k = 0; k < 6; ++k)
+  {
+    cv::circle(valid, cv::Point(50 + 12 * k, 55 + (k % 2) * 8), 3, cv::Scalar(0.0), cv::FILLED);
+  }
+  double angle = 0, sigma = 0, quality = 0;
+  ASSERT_TRUE(reg.track(moved, valid, 0.5, 0.0, angle, sigma, quality));
+
+  const cv::Rect box = cv::boundingRect(mask);
+  const cv::Rect with_margin(box.x - 3, box.y - 3, box.width + 6, box.height + 6);
+  cv::Mat warp = (cv::Mat_<float>(2, 3) << 1, 0, with_margin.x, 0, 1, with_margin.y), binary;
+  cv::compare(valid, 0.5, binary, cv::CMP_GT);
+  const double rho = cv::findTransformECC(start(with_margin), moved, warp, cv::MOTION_EUCLIDEAN,
+                                          cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-4),
+                                          binary, 3);
+  EXPECT_NEAR(angle, std::atan2(warp.at<float>(1, 0), warp.at<float>(0, 0)), 0.03 * kDeg);
+  EXPECT_NEAR(angle, 3.0 * kDeg, 0.2 * kDeg);
+  EXPECT_NEAR(quality, rho, 2e-3);
 }

@@ -6,7 +6,6 @@
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
-#include <opencv2/video/tracking.hpp>
 
 namespace rotation_detector
 {
@@ -318,19 +317,110 @@ double warpAngle(const cv::Mat& warp)
   return std::atan2(warp.at<float>(1, 0), warp.at<float>(0, 0));
 }
 
-/// Enhanced correlation coefficient (Evangelidis and Psarakis 2008) of @p map against @p templ from @p warp, which
-/// it refines: the correlation, or -1 where it did not converge (a flat or vanished imprint).
+/// Enhanced correlation coefficient (Evangelidis and Psarakis 2008) of @p map against @p templ from @p warp (a 2x3
+/// CV_32F Euclidean warp, template -> map), which it refines by Gauss-Newton steps on the rotation and shift: the
+/// correlation, or -1 where it did not converge (a flat or vanished imprint). Both are smoothed by a 3x3 Gaussian
+/// first; a template pixel counts where it lands inside the map on a pixel whose 3x3 neighbourhood @p mask (empty:
+/// all) holds valid. The same algorithm as cv::findTransformECC (MOTION_EUCLIDEAN), in one pass over the template per
+/// step: that one spends most of its time in a dozen passes of whole-image operations per step.
 double correlate(const cv::Mat& templ, const cv::Mat& map, const cv::Mat& mask, cv::Mat& warp)
 {
-  try
+  constexpr int kSteps = 30;
+  constexpr double kEps = 1e-4;
+  cv::Mat t, image, gx, gy, usable;
+  cv::GaussianBlur(templ, t, cv::Size(3, 3), 0, 0);
+  cv::GaussianBlur(map, image, cv::Size(3, 3), 0, 0);
+  const cv::Matx13f dx(-0.5f, 0.0f, 0.5f);
+  cv::filter2D(image, gx, -1, dx);
+  cv::filter2D(image, gy, -1, dx.t());
+  if (mask.empty())
   {
-    return cv::findTransformECC(templ, map, warp, cv::MOTION_EUCLIDEAN,
-                                cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-4), mask, 3);
+    usable = cv::Mat(map.size(), CV_8U, cv::Scalar(1));
   }
-  catch (const cv::Exception&)
+  else
   {
-    return -1.0;
+    cv::erode(mask, usable, cv::Mat());  // valid over the 3x3 neighbourhood the smoothing reads
   }
+  const int w = image.cols, h = image.rows;
+  double theta = std::atan2(warp.at<float>(1, 0), warp.at<float>(0, 0));
+  double tx = warp.at<float>(0, 2), ty = warp.at<float>(1, 2);
+  double rho = -1.0, last_rho = -kEps;
+  for (int step = 0; step < kSteps && std::abs(rho - last_rho) >= kEps; ++step)
+  {
+    const double c = std::cos(theta), s = std::sin(theta);
+    // Sums over the usable pixels: counts, the image (i) and template (t) values, their products, the Jacobian J of
+    // i with respect to (theta, tx, ty), its products with i and t, and J^T J.
+    double n = 0, si = 0, st = 0, sii = 0, stt = 0, sti = 0;
+    cv::Vec3d sj(0, 0, 0), sji(0, 0, 0), sjt(0, 0, 0);
+    cv::Matx33d jj = cv::Matx33d::zeros();
+    for (int y = 0; y < t.rows; ++y)
+    {
+      const float* tp = t.ptr<float>(y);
+      for (int x = 0; x < t.cols; ++x)
+      {
+        const double u = c * x - s * y + tx, v = s * x + c * y + ty;
+        if (!(u >= 0 && v >= 0 && u < w - 1 && v < h - 1))
+        {
+          continue;
+        }
+        const int u0 = static_cast<int>(u), v0 = static_cast<int>(v);
+        if (!usable.at<uint8_t>(cvRound(v), cvRound(u)))
+        {
+          continue;
+        }
+        const double fu = u - u0, fv = v - v0;
+        const auto sample = [&](const cv::Mat& m)
+        {
+          const float* r0 = m.ptr<float>(v0) + u0;
+          const float* r1 = m.ptr<float>(v0 + 1) + u0;
+          return (1 - fv) * ((1 - fu) * r0[0] + fu * r0[1]) + fv * ((1 - fu) * r1[0] + fu * r1[1]);
+        };
+        const double i = sample(image), ix = sample(gx), iy = sample(gy), tv = tp[x];
+        const cv::Vec3d j(ix * (-x * s - y * c) + iy * (x * c - y * s), ix, iy);
+        n += 1;
+        si += i;
+        st += tv;
+        sii += i * i;
+        stt += tv * tv;
+        sti += tv * i;
+        sj += j;
+        sji += i * j;
+        sjt += tv * j;
+        jj += j * j.t();
+      }
+    }
+    if (n < 8)
+    {
+      return -1.0;
+    }
+    // Zero-mean image and template over the usable pixels.
+    const double mi = si / n, mt = st / n;
+    const double image_norm2 = sii - n * mi * mi, template_norm2 = stt - n * mt * mt;
+    const double correlation = sti - n * mi * mt;
+    const cv::Vec3d image_projection = sji - mi * sj, template_projection = sjt - mt * sj;
+    cv::Matx33d inverse;
+    if (!(image_norm2 > 0 && template_norm2 > 0) || cv::invert(jj, inverse, cv::DECOMP_SVD) == 0)
+    {
+      return -1.0;
+    }
+    last_rho = rho;
+    rho = correlation / std::sqrt(image_norm2 * template_norm2);
+    const cv::Vec3d image_hessian = inverse * image_projection;
+    const double lambda_n = image_norm2 - image_projection.dot(image_hessian);
+    const double lambda_d = correlation - template_projection.dot(image_hessian);
+    if (!std::isfinite(rho) || !(lambda_d > 0))
+    {
+      return -1.0;  // the correlation would be minimised: uncorrelated or not overlapping
+    }
+    const double lambda = lambda_n / lambda_d;
+    // The step: J^T (lambda t - i), both zero-mean, through the Hessian's inverse.
+    const cv::Vec3d delta = inverse * (lambda * template_projection - image_projection);
+    theta += delta[0];
+    tx += delta[1];
+    ty += delta[2];
+  }
+  warp = (cv::Mat_<float>(2, 3) << std::cos(theta), -std::sin(theta), tx, std::sin(theta), std::cos(theta), ty);
+  return rho;
 }
 }  // namespace
 

@@ -9,7 +9,6 @@
 #include <stdexcept>
 
 #include <opencv2/imgproc.hpp>
-#include <opencv2/video/tracking.hpp>
 
 namespace rotation_detector
 {
