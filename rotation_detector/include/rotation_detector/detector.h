@@ -311,7 +311,7 @@ private:
   GridStats previous_grid_;   // of the last accepted reference, kept across reset()
   cv::Size previous_size_;
 
-  cv::Mat gray_, dots_, work_;
+  cv::Mat gray_, dots_;
   ContactMap contact_;
   int contact_run_ = 0;
   int release_run_ = 0;

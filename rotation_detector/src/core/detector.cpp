@@ -330,7 +330,7 @@ bool RotationDetector::convertInput(const cv::Mat& image, Result& r, cv::Mat& bg
     return false;
   }
   // `gray` and `bgr` may be views of the caller's buffer (often a ROS message): the caller's locals, gone with
-  // process(). The members (gray_, work_, ...) only ever hold the detector's own buffers, so no later frame writes
+  // process(). The members (gray_, dots_, ...) only ever hold the detector's own buffers, so no later frame writes
   // into, or reads from, memory the caller has freed (issue 12: a mono8 frame kept in gray_, then a bgr8 one
   // converted into it).
   if (image.channels() == 1)
@@ -392,8 +392,7 @@ void RotationDetector::advanceContact(Result& r, bool touching, const cv::Mat& b
     else if (config_.drift_rate > 0)
     {
       // Nothing touches: let the reference follow slow lighting drift.
-      bgr.convertTo(work_, CV_32FC3);
-      cv::accumulateWeighted(work_, reference_, config_.drift_rate);
+      cv::accumulateWeighted(bgr, reference_, config_.drift_rate);  // 8-bit into the float reference, as it is
       reference_.convertTo(reference_u8_, CV_8UC3);
     }
   }
