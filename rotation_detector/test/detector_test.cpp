@@ -804,9 +804,9 @@ TEST(ImprintRegistration, AgreesWithOpenCVsEnhancedCorrelationCoefficient)
   const cv::Rect with_margin(box.x - 3, box.y - 3, box.width + 6, box.height + 6);
   cv::Mat warp = (cv::Mat_<float>(2, 3) << 1, 0, with_margin.x, 0, 1, with_margin.y), binary;
   cv::compare(valid, 0.5, binary, cv::CMP_GT);
-  const double rho = cv::findTransformECC(start(with_margin), moved, warp, cv::MOTION_EUCLIDEAN,
-                                          cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-4),
-                                          binary, 3);
+  const double rho =
+      cv::findTransformECC(start(with_margin), moved, warp, cv::MOTION_EUCLIDEAN,
+                           cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-4), binary, 3);
   EXPECT_NEAR(angle, std::atan2(warp.at<float>(1, 0), warp.at<float>(0, 0)), 0.03 * kDeg);
   EXPECT_NEAR(angle, 3.0 * kDeg, 0.2 * kDeg);
   EXPECT_NEAR(quality, rho, 2e-3);

@@ -118,8 +118,9 @@ public:
    *
    * Where the frame does not register against the template (the imprint has changed its shape since, or turned
    * past the template's reach: a mat that deforms as it turns), it is registered against the last frame that did
-   * with a correlation of kKeyQuality or more (a key frame), under the same two tests; if it registers there, that frame's imprint becomes the template, the angle carries on
-   * from that frame's, and its variance is added to the new template's.
+   * with a correlation of kKeyQuality or more (a key frame), under the same two tests; if it registers there, that
+   * frame's imprint becomes the template, the angle carries on from that frame's, and its variance is added to the new
+   * template's.
    */
   bool track(const cv::Mat& map, const cv::Mat& valid, double min_quality, double max_turn, double& angle,
              double& sigma, double& quality);
@@ -141,15 +142,15 @@ private:
   /// Correlation from which a registered frame is good enough to become the template (a key frame).
   static constexpr double kKeyQuality = 0.8;
 
-  cv::Mat template_;          // CV_32F, the contact's box of the map at stable contact (or at the last rekey)
-  cv::Mat warp_;              // CV_32F 2x3, template -> current map, the last registration
-  cv::Mat key_map_;           // CV_32F, the map of the last frame registered with kKeyQuality (a copy)
-  cv::Mat key_warp_;          // its warp
-  double key_sigma_ = 0.0;    // rad, its angle's standard deviation, the template's own
-  double information_ = 0.0;  // per unit noise variance: 1 / var(angle) of the registration
-  double variance_ = 0.0;     // of the template's values
-  double sigma_ = 0.0;        // rad, standard deviation of the last registration's angle, the template's own
-  double base_angle_ = 0.0;   // rad, the template's angle against the stable contact's (0 until a rekey)
+  cv::Mat template_;            // CV_32F, the contact's box of the map at stable contact (or at the last rekey)
+  cv::Mat warp_;                // CV_32F 2x3, template -> current map, the last registration
+  cv::Mat key_map_;             // CV_32F, the map of the last frame registered with kKeyQuality (a copy)
+  cv::Mat key_warp_;            // its warp
+  double key_sigma_ = 0.0;      // rad, its angle's standard deviation, the template's own
+  double information_ = 0.0;    // per unit noise variance: 1 / var(angle) of the registration
+  double variance_ = 0.0;       // of the template's values
+  double sigma_ = 0.0;          // rad, standard deviation of the last registration's angle, the template's own
+  double base_angle_ = 0.0;     // rad, the template's angle against the stable contact's (0 until a rekey)
   double base_variance_ = 0.0;  // rad^2, its variance
   double kernel_ = 1.0;         // px of the map, its smoothing
   double scale_ = 1.0;          // map / full size

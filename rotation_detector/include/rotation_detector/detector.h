@@ -107,7 +107,7 @@ struct DetectorConfig
   /// fused (inverse variances, where they agree within as much), past it the imprint alone carries the rest of the
   /// contact.
   double slip_sigmas = 2.0;
-  double min_imprint_quality = 0.5;  ///< correlation of the imprint with the stable one to use it
+  double min_imprint_quality = 0.5;  ///< correlation with its template (stable or key frame) to use it
   /// rad/s the object can turn at most: an imprint registration turning further from one frame to the next has
   /// slipped into another minimum of its correlation and is refused (0 = off). Pi: half a turn per second.
   double imprint_max_rate = M_PI;
@@ -171,7 +171,7 @@ struct Result
   double marker_sigma = 0.0;  ///< standard deviation of marker_angle from the rigid fit's residual
   double imprint_angle = 0.0;
   double imprint_sigma = 0.0;    ///< standard deviation of imprint_angle from the registration
-  double imprint_quality = 0.0;  ///< correlation of the imprint with the stable one, 0..1
+  double imprint_quality = 0.0;  ///< correlation with its template (stable or key frame), 0..1
   /// The contact map's edge direction (edgeDirection()): its turn since stable contact (rad, followed through
   /// +-90 deg frame by frame; held while the coherence is under 0.3) and this frame's coherence (0..1; 0 = not
   /// measured). Not used for the angle yet.

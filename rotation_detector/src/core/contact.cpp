@@ -489,7 +489,8 @@ bool ImprintRegistration::track(const cv::Mat& map, const cv::Mat& valid, double
     }
     cv::Mat key_warp = (cv::Mat_<float>(2, 3) << 1, 0, box.x, 0, 1, box.y);
     correlation = correlate(key_map_(box), map, mask, key_warp);
-    const double carried = base_angle_ + warpAngle(key_warp_), carried_variance = base_variance_ + key_sigma_ * key_sigma_;
+    const double carried = base_angle_ + warpAngle(key_warp_),
+                 carried_variance = base_variance_ + key_sigma_ * key_sigma_;
     if (correlation < kKeyQuality ||
         !plausible(correlation, carried + warpAngle(key_warp) - (base_angle_ + warpAngle(warp_))) ||
         !setTemplate(key_map_, box))
