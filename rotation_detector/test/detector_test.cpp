@@ -230,25 +230,6 @@ TEST(Detector, SlipUnderAContactOfAFewMarkersIsFollowed)
   expectTurnReported(smallContactTurning(d, gel, 0.6 * kDeg).back(), Method::kContour, 12.0, 1.5);
 }
 
-TEST(Detector, TheDotOfAContactOfOneMarkerDoesNotHoldItsImprintBack)
-{
-  // A faint contact with one marker in it (no fit of the gel's turn to tell when the gel turns), the gel saturating
-  // at a sixth of the object's turn of 0.6 deg a frame: the dot, which turns with the gel, is left out of the
-  // registration from stable contact on. Three frames into the turn (1.8 deg) the imprint reads it, and the grasp is
-  // ROTATING; with the dot in, it read 0.8 deg and the onset came a frame later.
-  Gel gel;
-  gel.dot_share = 1.0 / 6.0;
-  gel.imprint_lift = 10;
-  gel.scaleContact(0.35);
-  RotationDetector d;
-  const auto r = grasp(d, gel, 20, turning(0.6 * kDeg));
-  ASSERT_EQ(r.size(), 45u);  // 5 idle frames, 20 pressed, then the turn from index 25 on
-  EXPECT_EQ(r[27].contact_markers, 1);
-  EXPECT_NEAR(r[27].imprint_angle, 1.8 * kDeg, 0.5 * kDeg);
-  EXPECT_EQ(r[27].state, State::kRotating);
-  expectTurnReported(r.back(), Method::kContour, 12.0, 1.5);
-}
-
 TEST(Detector, AFewMarkersMeasureTheTurnWhereTheImprintIsRefused)
 {
   // A small contact, three markers inside (the contour method), gel and object turning together to 8 deg, and an

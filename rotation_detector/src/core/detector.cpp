@@ -738,8 +738,7 @@ void RotationDetector::measure(Result& r, double stamp)
   // pull the registration towards the gel's angle (on a contact of a few markers it then never reaches an onset):
   // their pixels are left out. Before, they sit where the template has them, and leaving them out would only add
   // noise from their masks' edges.
-  const cv::Mat& valid =
-      r.state == State::kRotating || gel_turning || from.size() < 2 ? contact_.smallValid() : cv::Mat();
+  const cv::Mat& valid = r.state == State::kRotating || gel_turning ? contact_.smallValid() : cv::Mat();
   const bool imprint =
       imprint_.track(contact_.small(), valid, config_.min_imprint_quality, config_.imprint_max_rate * interval,
                      r.imprint_angle, r.imprint_sigma, r.imprint_quality);
