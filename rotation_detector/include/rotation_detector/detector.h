@@ -284,7 +284,8 @@ private:
   /// Enough contact markers (3), with a valid fit, to measure the gel's turn on a contact too small for the marker
   /// method.
   static bool fewMarkersUsable(const Result& r, const RigidFit& gel, double gel_sigma);
-  /// Rotational slip (the imprint turns on beyond the markers) or, both seeing the same turn, their fusion.
+  /// Rotational slip (the imprint turns on beyond the markers; kept for the rest of the contact, slip_) or, both
+  /// seeing the same turn, their fusion.
   void fuseImprint(Result& r, double& angle);
   /// STABLE -> ROTATING / TRANSLATING at the onset, the reported angle and the latched `unstable`.
   /// @p sure: a contour turn past 3 sigma, whose onset needs no second frame.
