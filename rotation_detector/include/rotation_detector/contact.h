@@ -143,6 +143,7 @@ private:
   static constexpr double kKeyQuality = 0.8;
 
   cv::Mat template_;            // CV_32F, the contact's box of the map at stable contact (or at the last rekey)
+  cv::Mat smooth_template_;     // it smoothed as the registration reads it (3x3 Gaussian)
   cv::Mat warp_;                // CV_32F 2x3, template -> current map, the last registration
   cv::Mat key_map_;             // CV_32F, the map of the last frame registered with kKeyQuality (a copy)
   cv::Mat key_warp_;            // its warp
@@ -153,7 +154,6 @@ private:
   double base_angle_ = 0.0;     // rad, the template's angle against the stable contact's (0 until a rekey)
   double base_variance_ = 0.0;  // rad^2, its variance
   double kernel_ = 1.0;         // px of the map, its smoothing
-  double scale_ = 1.0;          // map / full size
   int rekeyed_ = 0;
   bool tracking_ = false;
 };

@@ -271,7 +271,6 @@ bool ImprintRegistration::start(const cv::Mat& mask, const cv::Mat& map, double 
       cv::Rect(static_cast<int>(full.x * scale) - margin, static_cast<int>(full.y * scale) - margin,
                static_cast<int>(full.width * scale) + 2 * margin, static_cast<int>(full.height * scale) + 2 * margin) &
       cv::Rect(0, 0, map.cols, map.rows);
-  scale_ = scale;
   kernel_ = std::max(1.0, kernel * scale);
   sigma_ = base_angle_ = base_variance_ = 0.0;
   rekeyed_ = 0;
@@ -293,6 +292,7 @@ bool ImprintRegistration::setTemplate(const cv::Mat& key, const cv::Rect& box)
     return false;
   }
   template_ = templ;
+  cv::GaussianBlur(template_, smooth_template_, cv::Size(3, 3), 0, 0);
   information_ = information;
   warp_ = (cv::Mat_<float>(2, 3) << 1, 0, box.x, 0, 1, box.y);
   cv::Scalar mean, dev;
@@ -317,32 +317,40 @@ double warpAngle(const cv::Mat& warp)
   return std::atan2(warp.at<float>(1, 0), warp.at<float>(0, 0));
 }
 
-/// Enhanced correlation coefficient (Evangelidis and Psarakis 2008) of @p map against @p templ from @p warp (a 2x3
-/// CV_32F Euclidean warp, template -> map), which it refines by Gauss-Newton steps on the rotation and shift: the
-/// correlation, or -1 where it did not converge (a flat or vanished imprint). Both are smoothed by a 3x3 Gaussian
-/// first; a template pixel counts where it lands inside the map on a pixel whose 3x3 neighbourhood @p mask (empty:
-/// all) holds valid. The same algorithm as cv::findTransformECC (MOTION_EUCLIDEAN), in one pass over the template per
-/// step: that one spends most of its time in a dozen passes of whole-image operations per step.
-double correlate(const cv::Mat& templ, const cv::Mat& map, const cv::Mat& mask, cv::Mat& warp)
+/// A frame's map prepared for correlate(): smoothed by a 3x3 Gaussian, its gradients, and where a pixel's 3x3
+/// neighbourhood is valid (empty: everywhere). Computed once per frame, for the template and the key frame alike.
+struct EccImage
+{
+  cv::Mat image, gx, gy, usable;
+};
+
+EccImage eccImage(const cv::Mat& map, const cv::Mat& mask)
+{
+  EccImage out;
+  cv::GaussianBlur(map, out.image, cv::Size(3, 3), 0, 0);
+  const cv::Matx13f dx(-0.5f, 0.0f, 0.5f);
+  cv::filter2D(out.image, out.gx, -1, dx);
+  cv::filter2D(out.image, out.gy, -1, dx.t());
+  if (!mask.empty())
+  {
+    cv::erode(mask, out.usable, cv::Mat());  // valid over the 3x3 neighbourhood the smoothing reads
+  }
+  return out;
+}
+
+/// Enhanced correlation coefficient (Evangelidis and Psarakis 2008) of the prepared map @p in against the template
+/// @p t (smoothed like it) from @p warp (a 2x3 CV_32F Euclidean warp, template -> map), which it refines by
+/// Gauss-Newton steps on the rotation and shift: the correlation, or -1 where it did not converge (a flat or vanished
+/// imprint). A template pixel counts where it lands inside the map on a usable pixel. The same algorithm as
+/// cv::findTransformECC (MOTION_EUCLIDEAN), in one pass over the template per step: that one spends most of its time
+/// in a dozen passes of whole-image operations per step.
+double correlate(const cv::Mat& t, const EccImage& in, cv::Mat& warp)
 {
   constexpr int kSteps = 30;
   constexpr double kEps = 1e-4;
-  cv::Mat t, image, gx, gy, usable;
-  cv::GaussianBlur(templ, t, cv::Size(3, 3), 0, 0);
-  cv::GaussianBlur(map, image, cv::Size(3, 3), 0, 0);
-  const cv::Matx13f dx(-0.5f, 0.0f, 0.5f);
-  cv::filter2D(image, gx, -1, dx);
-  cv::filter2D(image, gy, -1, dx.t());
-  if (mask.empty())
-  {
-    usable = cv::Mat(map.size(), CV_8U, cv::Scalar(1));
-  }
-  else
-  {
-    cv::erode(mask, usable, cv::Mat());  // valid over the 3x3 neighbourhood the smoothing reads
-  }
+  const cv::Mat &image = in.image, &gx = in.gx, &gy = in.gy, &usable = in.usable;
   const int w = image.cols, h = image.rows;
-  double theta = std::atan2(warp.at<float>(1, 0), warp.at<float>(0, 0));
+  double theta = warpAngle(warp);
   double tx = warp.at<float>(0, 2), ty = warp.at<float>(1, 2);
   double rho = -1.0, last_rho = -kEps;
   for (int step = 0; step < kSteps && std::abs(rho - last_rho) >= kEps; ++step)
@@ -364,7 +372,7 @@ double correlate(const cv::Mat& templ, const cv::Mat& map, const cv::Mat& mask, 
           continue;
         }
         const int u0 = static_cast<int>(u), v0 = static_cast<int>(v);
-        if (!usable.at<uint8_t>(cvRound(v), cvRound(u)))
+        if (!usable.empty() && !usable.at<uint8_t>(cvRound(v), cvRound(u)))
         {
           continue;
         }
@@ -473,8 +481,9 @@ bool ImprintRegistration::track(const cv::Mat& map, const cv::Mat& valid, double
     return correlation >= min_quality &&
            (max_turn <= 0 || std::abs(std::remainder(turn, 2 * M_PI)) <= max_turn + 3.0 * sigma_);
   };
+  const EccImage in = eccImage(map, mask);
   cv::Mat warp = warp_.clone();
-  double correlation = correlate(template_, map, mask, warp);
+  double correlation = correlate(smooth_template_, in, warp);
   if (!plausible(correlation, warpAngle(warp) - warpAngle(warp_)))
   {
     // Against the last frame registered well, from its pose: that frame's imprint is the template from now on.
@@ -488,7 +497,9 @@ bool ImprintRegistration::track(const cv::Mat& map, const cv::Mat& valid, double
       return false;
     }
     cv::Mat key_warp = (cv::Mat_<float>(2, 3) << 1, 0, box.x, 0, 1, box.y);
-    correlation = correlate(key_map_(box), map, mask, key_warp);
+    cv::Mat key;
+    cv::GaussianBlur(key_map_(box), key, cv::Size(3, 3), 0, 0);
+    correlation = correlate(key, in, key_warp);
     const double carried = base_angle_ + warpAngle(key_warp_),
                  carried_variance = base_variance_ + key_sigma_ * key_sigma_;
     if (correlation < kKeyQuality ||
