@@ -40,6 +40,8 @@ HOLDING = 'Holding'
 WIDTH_MARGIN = 0.005      # m, how far outside its width the grasp point may be and still be between the fingers
 WIDTH_TOLERANCE = 1.0     # mm, gripper width counted as "stopped at the object"
 PRESS_TIME = 0.3          # s, the gel's press ramp after attaching
+RISE_SPEED = 0.002        # m/s, the grasp point rising faster than this is the lift phase
+RISE_HOLD = 0.25          # s, without a rise for this long the lift has ended (hold)
 MAX_STEP = 0.1            # s, longest physics step per update (a stalled caller does not explode the physics)
 FORCE_RANGE = (1.0, 200.0)  # N, what GraspPhysics accepts
 # gelsight_optical_frame in tool0 (`sim_world` publishes it on tf): x = -x_tool, y = z_tool (down when the tool
@@ -104,7 +106,7 @@ class _Grasp:
     finger_axis: np.ndarray
     axis_sign: float = 1.0               # sign(finger_axis . z of the GelSight) at attach
     last_z: float = 0.0
-    last_time: float = 0.0
+    last_time: float = -1e9              # when the grasp point last rose faster than RISE_SPEED
     rising: bool = False
     extra: dict = field(default_factory=dict)
 
@@ -201,7 +203,11 @@ class World(object):
         lift = float(g[2] - grasp.start_z)
         if dt > 0:
             state = grasp.physics.step(lift, force=float(np.clip(force, *FORCE_RANGE)), duration=dt)
-            grasp.rising = (g[2] - grasp.last_z) / dt > 0.002
+            if (g[2] - grasp.last_z) / dt > RISE_SPEED:
+                grasp.last_time = self.time
+            # A tool pose that did not change between two steps may be one that arrived late (the joint states
+            # and the world's loop are not in step); the lift only ends after RISE_HOLD without a rise.
+            grasp.rising = self.time - grasp.last_time < RISE_HOLD
             grasp.last_z = float(g[2])
         else:
             state = grasp.physics.state

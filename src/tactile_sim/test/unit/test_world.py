@@ -119,6 +119,26 @@ class WorldTest(unittest.TestCase):
         self.run_for(w, t, 1.0, tool, rise=0.05)
         self.assertLess(abs(w.truth().object_angle), 1e-6)
 
+    def test_a_late_tool_pose_does_not_end_the_lift(self):
+        # The world's loop and the joint states are not in step: a step may see the pose of the step before.
+        w = self.make()
+        tool = tool_at(0.5, 0.1, TABLE + 0.015)
+        t, tool = self.run_for(w, 0.0, 0.5, tool)
+        phases = []
+        for i in range(200):
+            t += DT
+            if i % 3 != 2:
+                tool = tool.copy()
+                tool[2, 3] += 0.05 * DT * 1.5
+            w.update(t, tool, 30.0, 40.0, 'Holding')
+            phases.append(w.phase())
+        self.assertEqual(set(phases[10:]), {'lift'})
+        t, tool = self.run_for(w, t, 0.1, tool)
+        self.assertEqual(w.phase(), 'lift')
+        t, tool = self.run_for(w, t, 0.2, tool)
+        self.assertEqual(w.phase(), 'hold')
+        self.assertAlmostEqual(w.truth().lift, 0.05, places=3)
+
     def test_detach_puts_it_back_on_the_table(self):
         w, t, tool = self.check_lift(0.04, 0.5)
         moved = tool.copy()
