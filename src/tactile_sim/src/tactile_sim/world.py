@@ -106,8 +106,7 @@ class _Grasp:
     finger_axis: np.ndarray
     axis_sign: float = 1.0               # sign(finger_axis . z of the GelSight) at attach
     last_z: float = 0.0
-    last_time: float = -1e9              # when the grasp point last rose faster than RISE_SPEED
-    rising: bool = False
+    rise_time: float = -1e9              # s, when the grasp point last rose faster than RISE_SPEED
     extra: dict = field(default_factory=dict)
 
 
@@ -204,10 +203,7 @@ class World(object):
         if dt > 0:
             state = grasp.physics.step(lift, force=float(np.clip(force, *FORCE_RANGE)), duration=dt)
             if (g[2] - grasp.last_z) / dt > RISE_SPEED:
-                grasp.last_time = self.time
-            # A tool pose that did not change between two steps may be one that arrived late (the joint states
-            # and the world's loop are not in step); the lift only ends after RISE_HOLD without a rise.
-            grasp.rising = self.time - grasp.last_time < RISE_HOLD
+                grasp.rise_time = self.time
             grasp.last_z = float(g[2])
         else:
             state = grasp.physics.state
@@ -278,7 +274,9 @@ class World(object):
         state = self.grasp.physics.state
         if state.lift < 0.001:
             return 'settle'
-        return 'lift' if self.grasp.rising else 'hold'
+        # A tool pose that did not change between two steps may be one that arrived late (the joint states and the
+        # world's loop are not in step): the lift only ends after RISE_HOLD without a rise.
+        return 'lift' if self.time - self.grasp.rise_time < RISE_HOLD else 'hold'
 
     def gel_state(self, t=None):
         """The renderer's GelState now (as `tactile_sim.episode.simulate` maps the physics state)."""
