@@ -279,6 +279,14 @@ def _draw(rng, sensor, kind):
                'irregularity': float(rng.uniform(0.2, 1.2)), 'grid_angle': float(rng.normal(0.0, math.radians(1))),
                'noise_std': float(rng.uniform(0.8, 2.5)), 'jpeg_quality': int(rng.integers(70, 96)),
                'flicker': float(rng.uniform(0.0, 0.02)), 'drift': float(rng.uniform(0.0, 5.0))}
-    return Scenario(sensor=sensor, sensor_changes=changes, seed=int(rng.integers(1 << 30)), obj=obj, gel=gel,
+    seed = int(rng.integers(1 << 30))
+    if base.spacing > 0:
+        # A grid printed at its own pitch and place (real Minis: 41-44 px apart, the grid not centred), drawn from
+        # a stream of its own so that every other draw of a seed is what it was before the grid had these.
+        grid = np.random.default_rng([seed, 1])
+        spacing = base.spacing * grid.uniform(0.95, 1.03)
+        changes['spacing'] = float(spacing)
+        changes['grid_offset'] = tuple(float(v) for v in grid.uniform(-0.5, 0.5, 2) * spacing)
+    return Scenario(sensor=sensor, sensor_changes=changes, seed=seed, obj=obj, gel=gel,
                     offset=offset, force=float(force), contact=contact, axis_sign=float(rng.choice([-1.0, 1.0])),
                     effects=effects, timeline=timeline, kind=kind or '')

@@ -27,11 +27,14 @@ class SensorConfig:
     fps: float = 25.0
     rows: int = 7
     cols: int = 9
-    spacing: float = 0.0           # px between markers; 0 = fit the grid to the image
-    dot_radius: float = 5.0        # px
+    spacing: float = 43.0          # px between markers; 0 = fit the grid to the image
+    dot_radius: float = 8.5        # px
     dot_darkness: float = 0.78     # 0..1, how much light a marker takes away
+    dot_edge: float = 4.0          # px over which a dot's edge fades in (the real Mini's: 4-6 px)
+    dot_relief: float = 12.0       # grey levels of the side lights' colours on a dot's rim (the print's relief)
     irregularity: float = 0.6      # px, std of the printed grid's position error
     grid_angle: float = 0.0        # rad, rotation of the printed grid
+    grid_offset: tuple = (0.0, 0.0)  # px, the printed grid's centre from the image's (within half a spacing)
     mm_per_px: float = 0.058       # gel surface scale (GelSight Mini: ~18.6 mm over 320 px)
     noise_std: float = 1.5         # grey levels of camera noise
     jpeg_quality: int = 85         # MJPEG-like compression, 0 = none
@@ -45,8 +48,14 @@ class SensorConfig:
             raise ValueError('the marker grid needs at least 2x2 markers')
         if not 1.0 <= self.dot_radius <= 40.0:
             raise ValueError('dot_radius is %g px; it must be in [1, 40]' % self.dot_radius)
+        if not 0.5 <= self.dot_edge <= self.dot_radius:
+            raise ValueError('dot_edge is %g px; it must be in [0.5, dot_radius = %g]'
+                             % (self.dot_edge, self.dot_radius))
         if not 0.0 <= self.jpeg_quality <= 100:
             raise ValueError('jpeg_quality must be in [0, 100]')
+        if max(abs(v) for v in self.grid_offset) > 0.5 * self.grid_spacing():
+            raise ValueError('grid_offset (%g, %g) px is more than half a spacing (%g px)' %
+                             (self.grid_offset[0], self.grid_offset[1], 0.5 * self.grid_spacing()))
 
     def grid_spacing(self):
         if self.spacing > 0:
@@ -55,11 +64,13 @@ class SensorConfig:
 
 
 PRESETS = {
-    # GelSight Mini after the usual 15% crop and resize: 320x240 at 25 fps, 7 rows x 9 columns of markers.
+    # GelSight Mini after the usual 15% crop and resize: 320x240 at 25 fps. Its dots as the real recordings show them
+    # (../shared/data/gelsight_mini_wiggle, first frames of 15 videos): 7.1-9.9 px radius, 41-44 px apart, 38-48 of
+    # them in view, the grid running past the image's edges. 7 rows x 9 columns at 43 px cover the image.
     'mini': SensorConfig(),
     # An R1.5-style GelSight as in the paper: 640x480 at 30 fps, 10 rows x 14 columns.
-    'r15': SensorConfig(name='r15', width=640, height=480, fps=30.0, rows=10, cols=14, dot_radius=6.5,
-                        mm_per_px=0.039, noise_std=2.0, jpeg_quality=80),
+    'r15': SensorConfig(name='r15', width=640, height=480, fps=30.0, rows=10, cols=14, spacing=0.0, dot_radius=6.5,
+                        dot_edge=1.0, dot_relief=0.0, mm_per_px=0.039, noise_std=2.0, jpeg_quality=80),
 }
 
 
@@ -144,6 +155,19 @@ class FrameTruth:
         }
 
 
+# Light directions (image x, y) of the blue, green and red lights, and how much each colours a slope (BGR).
+LIGHTS = ((-1.0, 0.0), (0.0, -1.0), (1.0, 0.0))
+LIGHT_GAINS = np.array([[1.0, 0.2, 0.5], [0.2, 1.0, 0.3], [0.6, 0.3, 1.0]], np.float32)
+
+
+def _light(img, gx, gy):
+    """Adds to `img` (BGR, float) the colours the side lights give a surface of slopes (gx, gy) in grey levels."""
+    for k, (lx, ly) in enumerate(LIGHTS):
+        slope = gx * lx + gy * ly
+        for ch in range(3):
+            img[..., ch] += LIGHT_GAINS[k, ch] * slope
+
+
 def _rotation(angle):
     c, s = math.cos(angle), math.sin(angle)
     return np.array([[c, -s], [s, c]])
@@ -172,7 +196,7 @@ class GelSightRenderer:
         ys = (np.arange(c.rows) - (c.rows - 1) / 2.0) * spacing
         grid = np.array([(x, y) for y in ys for x in xs], float)
         grid = grid @ _rotation(c.grid_angle).T
-        grid += np.array([c.width / 2.0, c.height / 2.0])
+        grid += np.array([c.width / 2.0, c.height / 2.0]) + np.asarray(c.grid_offset, float)
         return grid + self.rng.normal(0.0, c.irregularity, grid.shape)
 
     def _lighting(self):
@@ -325,13 +349,7 @@ class GelSightRenderer:
         height = depth * t * t * (3.0 - 2.0 * t)
         gy, gx = np.gradient(height.astype(np.float32))
         scale = 900.0 * contact.depth
-        # Light directions (image x, y) of the blue, green and red lights, and how much each colours a slope.
-        lights = ((-1.0, 0.0), (0.0, -1.0), (1.0, 0.0))
-        gains = np.array([[1.0, 0.2, 0.5], [0.2, 1.0, 0.3], [0.6, 0.3, 1.0]], np.float32)
-        for k, (lx, ly) in enumerate(lights):
-            slope = (gx * lx + gy * ly) * scale
-            for ch in range(3):
-                img[..., ch] += gains[k, ch] * slope
+        _light(img, gx * scale, gy * scale)
         inside = height > 0
         img[inside] += np.array([8.0, 6.0, 14.0], np.float32) * height[inside, None] / max(depth, 1e-6)
         if e.texture:
@@ -349,7 +367,8 @@ class GelSightRenderer:
             img[inside] += (6.0 * grain[inside] * (height[inside] / max(depth, 1e-6)))[:, None]
 
     def _draw_markers(self, img, markers):
-        """Dark anti-aliased dots, stretched along their displacement when the gel shears."""
+        """Dark dots with soft edges whose rims catch the side lights, stretched along their displacement when the
+        gel shears."""
         c, e = self.config, self.effects
         spacing = c.grid_spacing()
         h, w = img.shape[:2]
@@ -363,7 +382,7 @@ class GelSightRenderer:
                 stretch = min(1.5, 1.0 + 0.6 * mag / spacing)
                 direction = (disp[0] / mag, disp[1] / mag)
             ra, rb = r * math.sqrt(stretch), r / math.sqrt(stretch)
-            reach = int(math.ceil(max(ra, rb))) + 2
+            reach = int(math.ceil(max(ra, rb) + 0.5 * c.dot_edge)) + 2
             x0, x1 = max(0, int(mx) - reach), min(w, int(mx) + reach + 2)
             y0, y1 = max(0, int(my) - reach), min(h, int(my) + reach + 2)
             if x0 >= x1 or y0 >= y1:
@@ -372,11 +391,15 @@ class GelSightRenderer:
             ys = self._yy[y0:y1, x0:x1] - my
             a = xs * direction[0] + ys * direction[1]
             b = -xs * direction[1] + ys * direction[0]
-            # Signed distance to the ellipse's rim, approximately, in pixels; one pixel of anti-aliasing.
+            # Signed distance to the ellipse's rim, approximately, in pixels; the edge fades in over dot_edge.
             q = np.sqrt((a / ra) ** 2 + (b / rb) ** 2)
             dist = (q - 1.0) * min(ra, rb)
-            cover = np.clip(0.5 - dist, 0.0, 1.0)
-            img[y0:y1, x0:x1] *= (1.0 - c.dot_darkness * cover)[..., None]
+            cover = np.clip(0.5 - dist / c.dot_edge, 0.0, 1.0)
+            patch = img[y0:y1, x0:x1]
+            patch *= (1.0 - c.dot_darkness * cover)[..., None]
+            if c.dot_relief > 0.0 and min(cover.shape) >= 2:
+                gy, gx = np.gradient(cover)
+                _light(patch, gx * (c.dot_relief * c.dot_edge), gy * (c.dot_relief * c.dot_edge))
 
 
 def with_sensor(name, **changes):

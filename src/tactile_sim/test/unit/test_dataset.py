@@ -88,6 +88,22 @@ class EpisodeTest(unittest.TestCase):
             self.assertEqual((one.contact.half_length, one.contact.half_width),
                              (first[0].contact.half_length, first[0].contact.half_width))
 
+    def test_each_mini_gel_prints_its_own_grid(self):
+        rng = np.random.default_rng(3)
+        pitches, offsets = [], []
+        for _ in range(12):
+            scenario = episode.sample_scenario(rng, 'mini', None)
+            config = scenario.sensor_config()
+            pitches.append(config.grid_spacing())
+            offsets.append(config.grid_offset)
+            self.assertTrue(0.95 * 43.0 <= config.grid_spacing() <= 1.03 * 43.0)
+            self.assertLessEqual(max(abs(v) for v in config.grid_offset), 0.5 * config.grid_spacing())
+            config.validate()
+        self.assertGreater(np.std(pitches), 0.2)
+        self.assertGreater(np.std(offsets), 2.0)
+        # The r15 keeps a grid fitted to its image.
+        self.assertEqual(episode.sample_scenario(rng, 'r15', None).sensor_config().grid_offset, (0.0, 0.0))
+
     def test_the_outline_sweeps_over_the_lift(self):
         scenario = episode.sample_scenario(np.random.default_rng(5), 'mini', 'rotational')
         scenario.contact.sweep_shift = (10.0, 0.0)

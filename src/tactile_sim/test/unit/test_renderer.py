@@ -215,15 +215,31 @@ class EffectsTest(unittest.TestCase):
 
     def test_any_grid_and_size(self):
         for rows, cols, w, h in ((7, 9, 320, 240), (8, 10, 400, 300), (11, 9, 480, 640), (10, 14, 640, 480)):
-            cfg = with_sensor('mini', rows=rows, cols=cols, width=w, height=h)
+            cfg = with_sensor('mini', rows=rows, cols=cols, width=w, height=h, spacing=0.0)
             image, truth = GelSightRenderer(cfg, seed=2).render(None, GelState())
             self.assertEqual(image.shape, (h, w, 3))
             self.assertEqual(len(truth.markers), rows * cols)
             self.assertTrue(truth.visible.all())
 
+    def test_the_mini_grid_is_the_real_minis(self):
+        # The real recordings: dots of 7.1-9.9 px radius, 41-44 px apart, 38-48 in view counting those the edges
+        # cut, the grid running past the edges: 5-6 rows and 7-8 columns of whole dots.
+        for offset in ((0.0, 0.0), (-21.0, 21.0), (21.0, -10.0)):
+            cfg = with_sensor('mini', grid_offset=offset)
+            image, truth = GelSightRenderer(cfg, seed=2).render(None, GelState())
+            self.assertGreaterEqual(truth.visible.sum(), 35)
+            self.assertLessEqual(truth.visible.sum(), 48)
+            self.assertLess(truth.visible.sum(), len(truth.markers))
+            detected = detect_dots(image, cfg.dot_radius)
+            self.assertGreaterEqual(len(detected), 35)
+        self.assertTrue(7.0 <= PRESETS['mini'].dot_radius <= 10.0)
+        self.assertTrue(41.0 <= PRESETS['mini'].grid_spacing() <= 44.0)
+
     def test_bad_config(self):
         with self.assertRaises(ValueError):
             GelSightRenderer(with_sensor('mini', width=10))
+        with self.assertRaises(ValueError):
+            GelSightRenderer(with_sensor('mini', grid_offset=(30.0, 0.0)))
         with self.assertRaises(ValueError):
             with_sensor('gelsight_9000')
 
