@@ -22,7 +22,8 @@ DATA = os.environ.get('TACTILE_SHARED_DATA') or os.path.join(HERE, '..', '..', '
 
 def measure_dots(image):
     """(median radius, median nearest-neighbour spacing, count) of the whole dots: pixels 15 grey levels or more
-    darker than a blur four dot spacings wide, as components of a disc's size, away from the image's edges."""
+    darker than an 81 px box blur (about two dot spacings), as components of a disc's size, away from the image's
+    edges."""
     gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY).astype(np.float32)
     background = cv2.blur(gray, (81, 81))
     mask = (background - gray >= 15.0).astype(np.uint8)
