@@ -246,6 +246,31 @@ TEST(Detector, AFewMarkersMeasureTheTurnWhereTheImprintIsRefused)
   expectTurnReported(x, Method::kMarkers, 8.0, 1.0);
 }
 
+TEST(Detector, AnImprintTurningFromStillMarkersIsNotRotationalSlip)
+{
+  // A small contact, three markers inside, which do not turn; its imprint turns to 6 deg (an outline moving over the
+  // gel, or the registration's noise on a contact this small), then jumps to 40 deg (refused). Rotational slip starts
+  // from a gel whose twist has saturated: from still markers it is not declared, and so where the imprint is lost the
+  // markers measure again. Before, slip was latched from a gel that had barely turned, and the imprint's last angle
+  // stood for the rest of the contact. (The 6 deg it read, the imprint alone where the two disagree, stay unstable.)
+  Gel gel;
+  gel.dot_share = 0.0;
+  RotationDetector d;
+  gel.scaleContact(0.55);
+  const auto r = grasp(d, gel, 24,
+                       [](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         a = (k <= 15 ? 0.4 * k : 40.0) * kDeg;
+                         s = {};
+                         sp = 0;
+                       });
+  const Result& x = r.back();
+  EXPECT_EQ(x.contact_markers, 3);
+  EXPECT_EQ(x.imprint_quality, 0.0);  // not registered
+  EXPECT_EQ(x.method, Method::kMarkers);
+  EXPECT_NEAR(x.angle, 0.0, 0.5 * kDeg);
+}
+
 TEST(Detector, AFewMarkersAndTheImprintAgreeingAreFused)
 {
   // The same contact turning with the gel, its imprint registered: both measure the turn, and the angle reported is

@@ -102,10 +102,9 @@ struct DetectorConfig
   double contour_onset_angle = 1.0 * M_PI / 180.0;
   double slip_margin = 2.0 * M_PI / 180.0;       ///< contour turning this much beyond the markers: rotational slip
   double slip_check_angle = 2.0 * M_PI / 180.0;  ///< markers' |angle| from which the imprint is checked for slip
-  /// Contour method with 3 or more markers inside: standard deviations (the imprint's and the markers' combined)
-  /// the imprint must turn beyond the markers, on top of slip_margin, for rotational slip; short of it the two are
-  /// fused (inverse variances, where they agree within as much), past it the imprint alone carries the rest of the
-  /// contact.
+  /// Standard deviations (the imprint's and the markers' combined) the imprint must turn beyond the markers, on top
+  /// of slip_margin, for rotational slip (both methods); short of it the two are fused (inverse variances; with the
+  /// contour method only where they agree within as much), past it the imprint alone carries the rest of the contact.
   double slip_sigmas = 2.0;
   double min_imprint_quality = 0.5;  ///< correlation with its template (stable or key frame) to use it
   /// rad/s the object can turn at most: an imprint registration turning further from one frame to the next has
@@ -284,6 +283,10 @@ private:
   /// Enough contact markers (3), with a valid fit, to measure the gel's turn on a contact too small for the marker
   /// method.
   static bool fewMarkersUsable(const Result& r, const RigidFit& gel, double gel_sigma);
+  /// How far the imprint must turn beyond the markers for rotational slip (slip_margin, slip_sigmas).
+  double slipMargin(double imprint_sigma, double gel_sigma) const;
+  /// Whether the imprint turns on beyond the markers' gel, in its direction, from a gel that has turned.
+  bool slipping(double imprint_angle, double imprint_sigma, double gel_angle, double gel_sigma) const;
   /// Rotational slip (the imprint turns on beyond the markers; kept for the rest of the contact, slip_) or, both
   /// seeing the same turn, their fusion.
   void fuseImprint(Result& r, double& angle);

@@ -865,8 +865,7 @@ bool RotationDetector::paperOnset(const std::vector<cv::Point2d>& from, const st
 
 void RotationDetector::fuseImprint(Result& r, double& angle)
 {
-  slip_ = slip_ || (std::abs(angle) >= config_.slip_check_angle && (r.imprint_angle > 0) == (angle > 0) &&
-                    std::abs(r.imprint_angle) - std::abs(angle) > config_.slip_margin);
+  slip_ = slip_ || slipping(r.imprint_angle, r.imprint_sigma, angle, r.marker_sigma);
   if (slip_)
   {
     // Rotational slip: the object (its imprint) turns on while the gel's markers stay behind, for the rest of the
@@ -894,21 +893,33 @@ double RotationDetector::fuseFewMarkers(Result& r, const RigidFit& gel, double g
   }
   r.marker_angle = gel.angle;
   r.marker_sigma = gel_sigma;
-  // Rotational slip: the imprint beyond the markers, in their direction (or from a gel that has barely turned), by
-  // slip_margin and slip_sigmas of the two's combined standard deviation. Once slipping, the object turns on under
-  // the gel for the rest of the contact: the imprint alone. Nor are the two fused where they disagree by as much
-  // the other way: rim markers of a contact this small can move unlike the object (an outline moving over them).
-  const double both = std::hypot(r.imprint_sigma, gel_sigma);
-  const double margin = config_.slip_margin + config_.slip_sigmas * both;
-  const bool along = (r.imprint_angle > 0) == (gel.angle > 0) || std::abs(gel.angle) < both;
-  slip_ = slip_ || (along && std::abs(r.imprint_angle) - std::abs(gel.angle) > margin);
-  if (slip_ || std::abs(r.imprint_angle - gel.angle) > margin)
+  // Rotational slip (slipping()): once slipping, the object turns on under the gel for the rest of the contact: the
+  // imprint alone. Nor are the two fused where they disagree by as much otherwise: rim markers of a contact this
+  // small can move unlike the object (an outline moving over them).
+  slip_ = slip_ || slipping(r.imprint_angle, r.imprint_sigma, gel.angle, gel_sigma);
+  if (slip_ || std::abs(r.imprint_angle - gel.angle) > slipMargin(r.imprint_sigma, gel_sigma))
   {
     return r.imprint_sigma;
   }
   const Fused fused = inverseVarianceMean(gel.angle, gel_sigma, r.imprint_angle, r.imprint_sigma);
   angle = fused.angle;
   return fused.sigma;
+}
+
+double RotationDetector::slipMargin(double imprint_sigma, double gel_sigma) const
+{
+  const double both = std::isfinite(gel_sigma) ? std::hypot(imprint_sigma, gel_sigma) : imprint_sigma;
+  return config_.slip_margin + config_.slip_sigmas * both;
+}
+
+bool RotationDetector::slipping(double imprint_angle, double imprint_sigma, double gel_angle, double gel_sigma) const
+{
+  // Rotational slip starts where the gel's twist holds no more torque: only from a gel that has turned
+  // (slip_check_angle), and the object then turns on in its direction, beyond the markers by slip_margin and
+  // slip_sigmas of the two's combined standard deviation. An imprint that turns away from still markers is an
+  // outline moving over them, or the registration's noise.
+  return std::abs(gel_angle) >= config_.slip_check_angle && (imprint_angle > 0) == (gel_angle > 0) &&
+         std::abs(imprint_angle) - std::abs(gel_angle) > slipMargin(imprint_sigma, gel_sigma);
 }
 
 bool RotationDetector::fewMarkersUsable(const Result& r, const RigidFit& gel, double gel_sigma)
