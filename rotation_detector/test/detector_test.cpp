@@ -173,21 +173,6 @@ TEST(Detector, RotationalSlipFollowsTheImprint)
   EXPECT_NEAR(r.back().angle, 12.0 * kDeg, 1.0 * kDeg);
 }
 
-namespace
-{
-/// A motion for grasp(): the contact turns by @p step deg more each frame up to frame @p last, then stands at
-/// @p jump deg, further than it can turn in one frame (its registration refused).
-auto turningThenJumping(double step, int last, double jump)
-{
-  return [=](int k, double& a, cv::Point2d& s, double& sp)
-  {
-    a = (k <= last ? step * k : jump) * kDeg;
-    s = {};
-    sp = 0;
-  };
-}
-}  // namespace
-
 TEST(Detector, AfterRotationalSlipALostImprintDoesNotFallBackOnTheGel)
 {
   // The same slip to 12 deg, then the object jumps to 32 deg in one frame, further than it can turn (a registration
@@ -196,7 +181,7 @@ TEST(Detector, AfterRotationalSlipALostImprintDoesNotFallBackOnTheGel)
   Gel gel;
   gel.dot_share = 1.0 / 3.0;
   RotationDetector d;
-  const auto r = grasp(d, gel, 26, turningThenJumping(0.6, 20, 32.0));
+  const auto r = grasp(d, gel, 26, turningThenJumping(0.6 * kDeg, 20, 32.0 * kDeg));
   const Result& x = r.back();
   EXPECT_NEAR(x.marker_angle, 32.0 / 3.0 * kDeg, 0.5 * kDeg);
   EXPECT_EQ(x.imprint_quality, 0.0);  // not registered
@@ -266,7 +251,7 @@ TEST(Detector, AnImprintTurningFromStillMarkersIsNotRotationalSlip)
   gel.dot_share = 0.0;
   RotationDetector d;
   gel.scaleContact(0.55);
-  const auto r = grasp(d, gel, 24, turningThenJumping(0.4, 15, 40.0));
+  const auto r = grasp(d, gel, 24, turningThenJumping(0.4 * kDeg, 15, 40.0 * kDeg));
   const Result& x = r.back();
   EXPECT_EQ(x.contact_markers, 3);
   EXPECT_EQ(x.imprint_quality, 0.0);  // not registered

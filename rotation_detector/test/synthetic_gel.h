@@ -127,6 +127,17 @@ inline auto turning(double step)
   };
 }
 
+/// A motion for grasp(): turning() up to frame @p last, then at @p jump (rad), further than the contact can turn in
+/// one frame (its registration refused).
+inline auto turningThenJumping(double step, int last, double jump)
+{
+  return [=](int k, double& a, cv::Point2d& s, double& sp)
+  {
+    turning(step)(k, a, s, sp);
+    a = k <= last ? a : jump;
+  };
+}
+
 /// Runs frames through the detector: idle, press, hold, then `motion(k)` for k = 1..n; returns every result.
 template <typename Motion>
 std::vector<Result> grasp(RotationDetector& d, Gel& gel, int n, Motion motion, double fps = 25.0)

@@ -283,10 +283,12 @@ private:
   /// Enough contact markers (3), with a valid fit, to measure the gel's turn on a contact too small for the marker
   /// method.
   static bool fewMarkersUsable(const Result& r, const RigidFit& gel, double gel_sigma);
-  /// How far the imprint must turn beyond the markers for rotational slip (slip_margin, slip_sigmas).
+  /// How far the imprint must turn beyond the markers for rotational slip (slip_margin, slip_sigmas; the imprint's
+  /// sigma alone where the markers' is not finite).
   double slipMargin(double imprint_sigma, double gel_sigma) const;
-  /// Whether the imprint turns on beyond the markers' gel, in its direction, from a gel that has turned.
-  bool slipping(double imprint_angle, double imprint_sigma, double gel_angle, double gel_sigma) const;
+  /// Whether the imprint turns on beyond the markers' gel by @p margin (slipMargin()), in its direction, from a gel
+  /// that has turned.
+  bool slipping(double imprint_angle, double gel_angle, double margin) const;
   /// Rotational slip (the imprint turns on beyond the markers; kept for the rest of the contact, slip_) or, both
   /// seeing the same turn, their fusion.
   void fuseImprint(Result& r, double& angle);

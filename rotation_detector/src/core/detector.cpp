@@ -865,7 +865,7 @@ bool RotationDetector::paperOnset(const std::vector<cv::Point2d>& from, const st
 
 void RotationDetector::fuseImprint(Result& r, double& angle)
 {
-  slip_ = slip_ || slipping(r.imprint_angle, r.imprint_sigma, angle, r.marker_sigma);
+  slip_ = slip_ || slipping(r.imprint_angle, angle, slipMargin(r.imprint_sigma, r.marker_sigma));
   if (slip_)
   {
     // Rotational slip: the object (its imprint) turns on while the gel's markers stay behind, for the rest of the
@@ -896,8 +896,9 @@ double RotationDetector::fuseFewMarkers(Result& r, const RigidFit& gel, double g
   // Rotational slip (slipping()): once slipping, the object turns on under the gel for the rest of the contact: the
   // imprint alone. Nor are the two fused where they disagree by as much otherwise: rim markers of a contact this
   // small can move unlike the object (an outline moving over them).
-  slip_ = slip_ || slipping(r.imprint_angle, r.imprint_sigma, gel.angle, gel_sigma);
-  if (slip_ || std::abs(r.imprint_angle - gel.angle) > slipMargin(r.imprint_sigma, gel_sigma))
+  const double margin = slipMargin(r.imprint_sigma, gel_sigma);
+  slip_ = slip_ || slipping(r.imprint_angle, gel.angle, margin);
+  if (slip_ || std::abs(r.imprint_angle - gel.angle) > margin)
   {
     return r.imprint_sigma;
   }
@@ -912,14 +913,14 @@ double RotationDetector::slipMargin(double imprint_sigma, double gel_sigma) cons
   return config_.slip_margin + config_.slip_sigmas * both;
 }
 
-bool RotationDetector::slipping(double imprint_angle, double imprint_sigma, double gel_angle, double gel_sigma) const
+bool RotationDetector::slipping(double imprint_angle, double gel_angle, double margin) const
 {
   // Rotational slip starts where the gel's twist holds no more torque: only from a gel that has turned
-  // (slip_check_angle), and the object then turns on in its direction, beyond the markers by slip_margin and
-  // slip_sigmas of the two's combined standard deviation. An imprint that turns away from still markers is an
-  // outline moving over them, or the registration's noise.
+  // (slip_check_angle), and the object then turns on in its direction, beyond the markers by @p margin
+  // (slipMargin()). An imprint that turns away from still markers is an outline moving over them, or the
+  // registration's noise.
   return std::abs(gel_angle) >= config_.slip_check_angle && (imprint_angle > 0) == (gel_angle > 0) &&
-         std::abs(imprint_angle) - std::abs(gel_angle) > slipMargin(imprint_sigma, gel_sigma);
+         std::abs(imprint_angle) - std::abs(gel_angle) > margin;
 }
 
 bool RotationDetector::fewMarkersUsable(const Result& r, const RigidFit& gel, double gel_sigma)
