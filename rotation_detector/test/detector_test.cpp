@@ -638,6 +638,65 @@ TEST(Detector, AContactThatComesBackIsMeasuredAgain)
   EXPECT_TRUE(r.back().unstable);
 }
 
+TEST(Detector, OneFramePastTheThresholdIsNotUnstable)
+{
+  // Turning to 1 deg, then jolts as a contact being let go reads them: one frame at 7 deg, and later +6 then -6 deg
+  // (one frame each way; a contact of 3 x 2 spacings, so that the markers follow the 12 deg between them); back to
+  // 1 deg after each.
+  const auto jolts = [](int k, double& a, cv::Point2d& s, double& sp)
+  {
+    a = (k == 10 ? 7.0 : k == 14 ? 6.0 : k == 15 ? -6.0 : 0.2 * std::min(k, 5)) * kDeg;
+    s = {};
+    sp = 0;
+  };
+  for (const int frames : { 2, 1 })
+  {
+    Gel gel;
+    gel.setContact(0.3, 0.3, 0.4, 0.4);
+    DetectorConfig config;
+    config.unstable_frames = frames;
+    RotationDetector d(config);
+    const auto r = grasp(d, gel, 20, jolts);
+    ASSERT_EQ(r[24 + 10].state, State::kRotating);
+    EXPECT_NEAR(r[24 + 10].angle, 7.0 * kDeg, 0.5 * kDeg);
+    EXPECT_NEAR(r[24 + 14].angle, 6.0 * kDeg, 0.5 * kDeg);
+    EXPECT_NEAR(r[24 + 15].angle, -6.0 * kDeg, 0.5 * kDeg);
+    EXPECT_NEAR(r.back().angle, 1.0 * kDeg, 0.3 * kDeg);
+    // One frame is enough only when configured so.
+    EXPECT_EQ(r.back().unstable, frames == 1) << "unstable_frames " << frames;
+  }
+}
+
+TEST(Detector, AContactThatGrowsPastItsLargestInAJumpIsANewContact)
+{
+  // Stable on the whole contact, turning to 1 deg while it shrinks to 0.8 of its size (0.64 of its area, in steps
+  // under loss_area_rate); then in one frame 1.05 of its size (1.1 x its largest area, 1.7 x the last): more of the
+  // object pressed in, not the imprint that was registered.
+  Gel gel;
+  RotationDetector d;
+  const auto r = grasp(d, gel, 40,
+                       [&gel](int k, double& a, cv::Point2d& s, double& sp)
+                       {
+                         gel.scaleContact(k <= 5 ? 1.0 - 0.04 * k : 1.05);
+                         a = 0.2 * std::min(k, 5) * kDeg;
+                         s = {};
+                         sp = 0;
+                       });
+  int jump = -1;
+  for (size_t i = 25; i < r.size(); ++i)
+  {
+    EXPECT_FALSE(r[i].unstable) << "frame " << i;
+    if (jump < 0 && r[i].state == State::kLosingContact)
+      jump = static_cast<int>(i);
+  }
+  ASSERT_EQ(jump, 24 + 6) << "the jump is the sixth frame of the motion";
+  EXPECT_EQ(r[jump - 1].state, State::kRotating);
+  EXPECT_EQ(r[jump + 1].state, State::kContact) << toString(r[jump + 1].state);
+  // The new contact settles and is measured from its own stable frame: no turn.
+  EXPECT_EQ(r.back().state, State::kStable) << toString(r.back().state);
+  EXPECT_NEAR(r.back().angle, 0.0, 0.3 * kDeg);
+}
+
 TEST(Detector, AReferenceTakenInContactIsRetakenWhenTheGelComesFree)
 {
   Gel gel;

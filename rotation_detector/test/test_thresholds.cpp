@@ -22,6 +22,7 @@ TEST(Thresholds, DefaultsAreTheCoresDefaults)
   const DetectorConfig core;
   EXPECT_EQ(from_table.estimator, core.estimator);
   EXPECT_DOUBLE_EQ(from_table.rotation_threshold, core.rotation_threshold);
+  EXPECT_EQ(from_table.unstable_frames, core.unstable_frames);
   EXPECT_DOUBLE_EQ(from_table.onset_angle, core.onset_angle);
   EXPECT_DOUBLE_EQ(from_table.onset_translation, core.onset_translation);
   EXPECT_EQ(from_table.onset_frames, core.onset_frames);

@@ -30,7 +30,8 @@ enum class State : uint8_t
   /// of its largest since stable contact, or changed by more than loss_area_rate in a frame. The measurement is held
   /// at its last value and `unstable` is not raised from it; back to measuring when the area is back (1.2 x
   /// loss_area_fraction to 1 / (1 - loss_area_rate) of the peak, no jump), to kContact (a new contact) when it came
-  /// back after the contact was gone, or is steady above 1 / (1 - loss_area_rate) of the peak.
+  /// back after the contact was gone, or is steady above 1 / (1 - loss_area_rate) of the peak, or (after the area
+  /// grew in a jump) steady above both the peak and 1 / (1 - loss_area_rate) of the area before the jump.
   kLosingContact = 5,
 };
 
@@ -56,7 +57,11 @@ struct DetectorConfig
 {
   Estimator estimator = Estimator::kRigid;
   double rotation_threshold = 5.0 * M_PI / 180.0;  ///< |angle| that makes a ROTATING grasp unstable
-  int reference_frames = 3;                        ///< frames averaged into the reference M0
+  /// Measured ROTATING frames in a row past rotation_threshold, in one direction, that raise `unstable`: one frame
+  /// can be the jolt of a contact being let go (the real Minis' releases read +-5..21 deg for a frame or two before
+  /// the area falls); [1, 10].
+  int unstable_frames = 2;
+  int reference_frames = 3;  ///< frames averaged into the reference M0
   // A reference is refused (and retaken from the next frames) when it is not a plausible marker grid:
   /// Grey levels: largest mean |frame - M0| of an averaged frame (sensor noise ~1, real recordings that start in
   /// contact up to ~7.4, random pixels ~33); 0 = off.
@@ -324,6 +329,8 @@ private:
   int contact_frame_count_ = 0;
   double last_motion_ = -1.0;
   int onset_run_ = 0;
+  int unstable_run_ = 0;            // measured ROTATING frames in a row past rotation_threshold (decide())
+  bool unstable_positive_ = false;  // their direction
 
   std::vector<cv::Point2d> stable_positions_;
   std::vector<int> contact_ids_;
@@ -338,6 +345,7 @@ private:
   double previous_area_ = 0.0;           // the last measured frame's
   bool contact_gone_ = false;            // the contact vanished while it was being lost
   State resume_state_ = State::kStable;  // the measuring state a kLosingContact returns to
+  double loss_jump_area_ = 0.0;          // the area before the jump that started a kLosingContact (0: no jump)
   cv::Point2d stable_centroid_;
   double stable_edge_ = 0.0;  // the edge direction at stable contact (rad)
   bool stable_edge_valid_ = false;

@@ -122,6 +122,7 @@ inline bool toCore(const ThresholdsConfig& c, DetectorConfig& out, std::string& 
   constexpr double kRad = M_PI / 180.0;
   out.estimator = c.method == "paper" ? Estimator::kPaper : Estimator::kRigid;
   out.rotation_threshold = c.rotation_threshold_deg * kRad;
+  out.unstable_frames = c.unstable_frames;
   out.onset_angle = c.onset_angle_deg * kRad;
   out.onset_translation = c.onset_translation;
   out.onset_frames = c.onset_frames;

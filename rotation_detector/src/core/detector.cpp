@@ -125,6 +125,8 @@ std::string DetectorConfig::validate() const
     e << "contact_min_area must be a share of the image in (0, 1)";
   else if (contact_frames < 1 || release_frames < 1 || onset_frames < 1)
     e << "contact_frames, release_frames and onset_frames must be >= 1";
+  else if (unstable_frames < 1 || unstable_frames > 10)
+    e << "unstable_frames must be in [1, 10]";
   else if (soft_stable_frames < 1 || hard_stable_frames < soft_stable_frames)
     e << "stable frames must satisfy 1 <= soft_stable_frames <= hard_stable_frames";
   else if (!(stable_motion > 0))
@@ -188,7 +190,7 @@ void RotationDetector::forgetReference()
   reference_texture_ = TextureMap();
   markers_.forget();
   tracker_ = MarkerTracker();
-  contact_run_ = release_run_ = contact_frame_count_ = onset_run_ = free_run_ = 0;
+  contact_run_ = release_run_ = contact_frame_count_ = onset_run_ = unstable_run_ = free_run_ = 0;
   last_motion_ = -1.0;
   stable_positions_.clear();
   contact_ids_.clear();
@@ -440,7 +442,7 @@ void RotationDetector::releaseIfLetGo(Result& r, bool touching)
   {
     // Let go: back to waiting for contact; `unstable` stays latched until reset().
     r = endedContact(r);
-    contact_run_ = onset_run_ = 0;
+    contact_run_ = onset_run_ = unstable_run_ = 0;
     stable_positions_.clear();
     contact_ids_.clear();
   }
@@ -579,7 +581,8 @@ bool RotationDetector::contactCollapsing(Result& r, bool touching, double stamp)
 {
   const double area = r.contact_area;
   const double share = peak_area_ > 0 ? area / peak_area_ : 1.0;
-  const double step = previous_area_ > 0 ? area / previous_area_ : 1.0;
+  const double before = previous_area_;
+  const double step = before > 0 ? area / before : 1.0;
   previous_area_ = area;
   const double rate = config_.loss_area_rate;
   const bool jump = rate > 0 && (step < 1.0 - rate || step > 1.0 / (1.0 - rate));
@@ -595,11 +598,18 @@ bool RotationDetector::contactCollapsing(Result& r, bool touching, double stamp)
     resume_state_ = r.state;
     r.state = State::kLosingContact;
     contact_gone_ = !touching;
+    loss_jump_area_ = jump && step > 1.0 ? before : 0.0;
+    unstable_run_ = 0;
     return true;
   }
   contact_gone_ = contact_gone_ || !touching;
   const double grown = rate > 0 ? 1.0 / (1.0 - rate) : std::numeric_limits<double>::infinity();
-  if ((contact_gone_ && touching) || (!jump && share > grown))
+  // After the contact grew in a jump, it is the one measured where it is no larger than it was at its largest since
+  // stable contact, or than before the jump by the rate (a dip undone, rim adhesion letting go). Larger, reached in a
+  // jump and steady, more of the object was pressed in: a new contact. (On a real Mini's release the contact grew
+  // 65% in two frames, to 1.25 x its peak: resumed, its imprint read -21 deg.)
+  const bool undone = !(loss_jump_area_ > 0) || area <= std::max(peak_area_, grown * loss_jump_area_);
+  if ((contact_gone_ && touching) || (!jump && (share > grown || !undone)))
   {
     // Touching again after the contact was gone, or a steady contact far larger than the one that was measured (the
     // object pressed in anew): a new contact, which settles before it is measured.
@@ -609,7 +619,7 @@ bool RotationDetector::contactCollapsing(Result& r, bool touching, double stamp)
     r.contact_stamp = stamp;
     contact_frame_count_ = 0;
     last_motion_ = -1.0;
-    onset_run_ = 0;
+    onset_run_ = unstable_run_ = 0;
     return true;
   }
   const bool like_before = share >= 1.2 * config_.loss_area_fraction && share <= grown;
@@ -668,7 +678,7 @@ void RotationDetector::enterStable(double stamp)
   {
     imprint_.start(contact_.mask(), contact_.small(), contact_.scale(), mapKernel());
   }
-  onset_run_ = 0;
+  onset_run_ = unstable_run_ = 0;
   slip_ = false;
 }
 
@@ -952,7 +962,15 @@ void RotationDetector::decide(Result& r, double angle, bool rotation_seen, bool 
   r.angle = r.state == State::kStable && r.method != Method::kMarkers ? 0.0 : angle;
   if (r.state == State::kRotating && std::abs(r.angle) >= config_.rotation_threshold)
   {
-    r.unstable = true;
+    // unstable_frames in a row, one way: the jolt of a contact being let go reads one frame, or flips sign.
+    const bool positive = r.angle > 0;
+    unstable_run_ = unstable_run_ > 0 && positive == unstable_positive_ ? unstable_run_ + 1 : 1;
+    unstable_positive_ = positive;
+    r.unstable = r.unstable || unstable_run_ >= config_.unstable_frames;
+  }
+  else
+  {
+    unstable_run_ = 0;
   }
 }
 
