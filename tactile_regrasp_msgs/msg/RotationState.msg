@@ -7,7 +7,7 @@ uint8 ROTATING=3                 # rotation onset detected; angle is being measu
 uint8 TRANSLATING=4              # translational slip
 uint8 LOSING_CONTACT=5           # the contact area collapses (release, lift-off, sliding out): angle held, unstable not raised
 uint8 state
-bool unstable                    # ROTATING and |angle| >= rotation_threshold; latched until reset
+bool unstable                    # ROTATING and |angle| >= rotation_threshold in ~unstable_frames (2) frames in a row, one way; latched until reset
 float64 angle                    # rad, signed (positive = about +z of the sensor optical frame), since stable contact
 float64 direction_confidence     # 0..1, majority fraction of the vote (1 = unanimous)
 geometry_msgs/Point center_of_rotation   # pixels (x, y), z = 0
