@@ -59,7 +59,8 @@ struct DetectorConfig
   double rotation_threshold = 5.0 * M_PI / 180.0;  ///< |angle| that makes a ROTATING grasp unstable
   /// Measured ROTATING frames in a row past rotation_threshold, in one direction, that raise `unstable`: one frame
   /// can be the jolt of a contact being let go (the real Minis' releases read +-5..21 deg for a frame or two before
-  /// the area falls); [1, 10].
+  /// the area falls); [1, 10]. Measured: not kLosingContact; a frame whose measurement is lost holds the last angle
+  /// and counts (the safe side).
   int unstable_frames = 2;
   int reference_frames = 3;  ///< frames averaged into the reference M0
   // A reference is refused (and retaken from the next frames) when it is not a plausible marker grid:
