@@ -330,8 +330,7 @@ private:
   int contact_frame_count_ = 0;
   double last_motion_ = -1.0;
   int onset_run_ = 0;
-  int unstable_run_ = 0;            // measured ROTATING frames in a row past rotation_threshold (decide())
-  bool unstable_positive_ = false;  // their direction
+  int unstable_run_ = 0;  // measured ROTATING frames in a row past rotation_threshold, one way (decide())
 
   std::vector<cv::Point2d> stable_positions_;
   std::vector<int> contact_ids_;
@@ -346,7 +345,7 @@ private:
   double previous_area_ = 0.0;           // the last measured frame's
   bool contact_gone_ = false;            // the contact vanished while it was being lost
   State resume_state_ = State::kStable;  // the measuring state a kLosingContact returns to
-  double loss_jump_area_ = 0.0;          // the area before the jump that started a kLosingContact (0: no jump)
+  double new_contact_area_ = 0.0;        // a steady kLosingContact larger than this is a new contact
   cv::Point2d stable_centroid_;
   double stable_edge_ = 0.0;  // the edge direction at stable contact (rad)
   bool stable_edge_valid_ = false;

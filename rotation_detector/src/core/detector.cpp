@@ -190,7 +190,7 @@ void RotationDetector::forgetReference()
   reference_texture_ = TextureMap();
   markers_.forget();
   tracker_ = MarkerTracker();
-  contact_run_ = release_run_ = contact_frame_count_ = onset_run_ = unstable_run_ = free_run_ = 0;
+  contact_run_ = release_run_ = contact_frame_count_ = onset_run_ = free_run_ = 0;
   last_motion_ = -1.0;
   stable_positions_.clear();
   contact_ids_.clear();
@@ -442,7 +442,7 @@ void RotationDetector::releaseIfLetGo(Result& r, bool touching)
   {
     // Let go: back to waiting for contact; `unstable` stays latched until reset().
     r = endedContact(r);
-    contact_run_ = onset_run_ = unstable_run_ = 0;
+    contact_run_ = onset_run_ = 0;
     stable_positions_.clear();
     contact_ids_.clear();
   }
@@ -586,6 +586,7 @@ bool RotationDetector::contactCollapsing(Result& r, bool touching, double stamp)
   previous_area_ = area;
   const double rate = config_.loss_area_rate;
   const bool jump = rate > 0 && (step < 1.0 - rate || step > 1.0 / (1.0 - rate));
+  const double grown = rate > 0 ? 1.0 / (1.0 - rate) : std::numeric_limits<double>::infinity();
   if (r.state != State::kLosingContact)
   {
     if (!jump && !(share < config_.loss_area_fraction))
@@ -598,18 +599,16 @@ bool RotationDetector::contactCollapsing(Result& r, bool touching, double stamp)
     resume_state_ = r.state;
     r.state = State::kLosingContact;
     contact_gone_ = !touching;
-    loss_jump_area_ = jump && step > 1.0 ? before : 0.0;
-    unstable_run_ = 0;
+    // A steady contact larger than this is a new one: far above its peak; after it grew in a jump (more of the object
+    // pressed in, not the imprint that was registered), above both its peak and the area before the jump by the rate
+    // (no larger than either: a dip undone, rim adhesion letting go; on a real Mini's release the contact grew 65% in
+    // two frames, to 1.25 x its peak: resumed, its imprint read -21 deg).
+    const double far = peak_area_ > 0 ? grown * peak_area_ : std::numeric_limits<double>::infinity();
+    new_contact_area_ = jump && step > 1.0 ? std::min(far, std::max(peak_area_, grown * before)) : far;
     return true;
   }
   contact_gone_ = contact_gone_ || !touching;
-  const double grown = rate > 0 ? 1.0 / (1.0 - rate) : std::numeric_limits<double>::infinity();
-  // After the contact grew in a jump, it is the one measured where it is no larger than it was at its largest since
-  // stable contact, or than before the jump by the rate (a dip undone, rim adhesion letting go). Larger, reached in a
-  // jump and steady, more of the object was pressed in: a new contact. (On a real Mini's release the contact grew
-  // 65% in two frames, to 1.25 x its peak: resumed, its imprint read -21 deg.)
-  const bool undone = !(loss_jump_area_ > 0) || area <= std::max(peak_area_, grown * loss_jump_area_);
-  if ((contact_gone_ && touching) || (!jump && (share > grown || !undone)))
+  if ((contact_gone_ && touching) || (!jump && area > new_contact_area_))
   {
     // Touching again after the contact was gone, or a steady contact far larger than the one that was measured (the
     // object pressed in anew): a new contact, which settles before it is measured.
@@ -619,7 +618,7 @@ bool RotationDetector::contactCollapsing(Result& r, bool touching, double stamp)
     r.contact_stamp = stamp;
     contact_frame_count_ = 0;
     last_motion_ = -1.0;
-    onset_run_ = unstable_run_ = 0;
+    onset_run_ = 0;
     return true;
   }
   const bool like_before = share >= 1.2 * config_.loss_area_fraction && share <= grown;
@@ -678,7 +677,7 @@ void RotationDetector::enterStable(double stamp)
   {
     imprint_.start(contact_.mask(), contact_.small(), contact_.scale(), mapKernel());
   }
-  onset_run_ = unstable_run_ = 0;
+  onset_run_ = 0;
   slip_ = false;
 }
 
@@ -962,10 +961,10 @@ void RotationDetector::decide(Result& r, double angle, bool rotation_seen, bool 
   r.angle = r.state == State::kStable && r.method != Method::kMarkers ? 0.0 : angle;
   if (r.state == State::kRotating && std::abs(r.angle) >= config_.rotation_threshold)
   {
-    // unstable_frames in a row, one way: the jolt of a contact being let go reads one frame, or flips sign.
-    const bool positive = r.angle > 0;
-    unstable_run_ = unstable_run_ > 0 && positive == unstable_positive_ ? unstable_run_ + 1 : 1;
-    unstable_positive_ = positive;
+    // unstable_frames in a row, one way: the jolt of a contact being let go reads one frame, or flips sign. The run
+    // goes on from the last frame only where that one counted (any other state, LOSING_CONTACT too, ends it).
+    const bool goes_on = unstable_run_ > 0 && last_.state == State::kRotating && (r.angle > 0) == (last_.angle > 0);
+    unstable_run_ = goes_on ? unstable_run_ + 1 : 1;
     r.unstable = r.unstable || unstable_run_ >= config_.unstable_frames;
   }
   else

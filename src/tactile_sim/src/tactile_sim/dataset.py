@@ -60,7 +60,7 @@ def make_grasp(out_dir, index, sensor, kind, seed, hard=False):
     name = 'grasp_%04d.bag' % index
     fps = scenario.sensor_config().fps
     gels, states, frames, inside = [], [], 0, 0
-    # LZ4 chunks: half the size of a plain bag (a 200-grasp --hard set is ~14 GB plain), read as fast.
+    # LZ4 chunks: half the size of a plain bag (a 200-grasp --hard set is ~14 GB plain).
     with rosbag.Bag(os.path.join(out_dir, name + '.part'), 'w', compression=rosbag.Compression.LZ4) as bag:
         for i, (image, truth, state, gel) in enumerate(episode.simulate(scenario)):
             stamp = rospy.Time.from_sec(START + i / fps)
