@@ -667,6 +667,38 @@ TEST(Detector, OneFramePastTheThresholdIsNotUnstable)
   }
 }
 
+TEST(Detector, AContactWhoseMarkersDoNotMoveAsOneBodyDoesNotRaiseUnstable)
+{
+  // Turning to 1 deg, then for three frames the imprint at 7 deg while the dots inside scatter (the real Minis'
+  // contacts read so before they are lost: the markers' rigid fit 2.2-5.5 deg uncertain); back to 1 deg.
+  for (const double sigma : { 2.0, 0.0 })
+  {
+    Gel gel;
+    gel.setContact(0.3, 0.3, 0.4, 0.4);
+    DetectorConfig config;
+    config.unstable_marker_sigma = sigma * kDeg;
+    RotationDetector d(config);
+    const auto r = grasp(d, gel, 20,
+                         [&gel](int k, double& a, cv::Point2d& s, double& sp)
+                         {
+                           const bool scattered = k >= 10 && k < 13;
+                           gel.dot_jitter = scattered ? 4.0 : 0.0;
+                           a = (scattered ? 7.0 : 0.2 * std::min(k, 5)) * kDeg;
+                           s = {};
+                           sp = 0;
+                         });
+    for (int k = 10; k < 13; ++k)
+    {
+      // Measured and reported as it is: only unstable waits for markers that move together.
+      ASSERT_EQ(r[24 + k].state, State::kRotating) << "frame " << k;
+      EXPECT_NEAR(r[24 + k].angle, 7.0 * kDeg, 0.5 * kDeg) << "frame " << k;
+      EXPECT_GE(r[24 + k].contact_markers, 3) << "frame " << k;
+      EXPECT_GT(r[24 + k].marker_sigma, 2.0 * kDeg) << "frame " << k;
+    }
+    EXPECT_EQ(r.back().unstable, sigma == 0.0) << "unstable_marker_sigma " << sigma;
+  }
+}
+
 TEST(Detector, AContactThatGrowsPastItsLargestInAJumpIsANewContact)
 {
   // Stable on the whole contact, turning to 1 deg while it shrinks to 0.8 of its size (0.64 of its area, in steps

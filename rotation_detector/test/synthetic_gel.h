@@ -49,6 +49,9 @@ public:
   cv::Point2d outline_shift;
   /// > 0: the imprint is the gel this many grey levels brighter (a faint one), not the default flat colour.
   int imprint_lift = 0;
+  /// px: each dot inside the contact displaced at random (standard deviation per axis, new each frame): a contact
+  /// deforming (peeling off), its dots not moving as one body.
+  double dot_jitter = 0.0;
 
   cv::Mat frame(bool touching, double angle = 0.0, cv::Point2d shift = {}, double spread = 0.0, unsigned seed = 0)
   {
@@ -86,6 +89,8 @@ public:
         const cv::Point2d v = d - c;
         q = c + turned(v, dot_share * angle);
         q += shift + spread * v;
+        if (dot_jitter > 0)
+          q += dot_jitter * cv::Point2d(noise(rng), noise(rng));
       }
       cv::circle(img, cv::Point(cvRound(q.x * 16), cvRound(q.y * 16)), cvRound(radius_ * 16), cv::Scalar(40, 40, 40),
                  cv::FILLED, cv::LINE_AA, 4);

@@ -23,6 +23,7 @@ TEST(Thresholds, DefaultsAreTheCoresDefaults)
   EXPECT_EQ(from_table.estimator, core.estimator);
   EXPECT_DOUBLE_EQ(from_table.rotation_threshold, core.rotation_threshold);
   EXPECT_EQ(from_table.unstable_frames, core.unstable_frames);
+  EXPECT_NEAR(from_table.unstable_marker_sigma, core.unstable_marker_sigma, 1e-15);
   EXPECT_DOUBLE_EQ(from_table.onset_angle, core.onset_angle);
   EXPECT_DOUBLE_EQ(from_table.onset_translation, core.onset_translation);
   EXPECT_EQ(from_table.onset_frames, core.onset_frames);

@@ -62,6 +62,12 @@ struct DetectorConfig
   /// the area falls); [1, 10]. Measured: not kLosingContact; a frame whose measurement is lost holds the last angle
   /// and counts (the safe side).
   int unstable_frames = 2;
+  /// Contact markers (3 or more) whose rigid fit leaves their angle this uncertain or more (its standard deviation,
+  /// rad) do not move as one body: the contact is deforming, as the real Minis' are before they are lost (of their
+  /// frames past rotation_threshold with a sigma over 2 deg, 45 of 46 are within 16 frames of LOSING_CONTACT or the
+  /// contact's end; real turns read at most 1.7 where unstable is raised, and of 600 simulated grasps one raises it a
+  /// frame later for it). Such a frame neither counts towards unstable_frames nor ends the run; [0, 30 deg], 0 = off.
+  double unstable_marker_sigma = 2.0 * M_PI / 180.0;
   int reference_frames = 3;  ///< frames averaged into the reference M0
   // A reference is refused (and retaken from the next frames) when it is not a plausible marker grid:
   /// Grey levels: largest mean |frame - M0| of an averaged frame (sensor noise ~1, real recordings that start in

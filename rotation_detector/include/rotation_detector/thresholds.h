@@ -123,6 +123,7 @@ inline bool toCore(const ThresholdsConfig& c, DetectorConfig& out, std::string& 
   out.estimator = c.method == "paper" ? Estimator::kPaper : Estimator::kRigid;
   out.rotation_threshold = c.rotation_threshold_deg * kRad;
   out.unstable_frames = c.unstable_frames;
+  out.unstable_marker_sigma = c.unstable_marker_sigma_deg * kRad;
   out.onset_angle = c.onset_angle_deg * kRad;
   out.onset_translation = c.onset_translation;
   out.onset_frames = c.onset_frames;

@@ -127,6 +127,8 @@ std::string DetectorConfig::validate() const
     e << "contact_frames, release_frames and onset_frames must be >= 1";
   else if (unstable_frames < 1 || unstable_frames > 10)
     e << "unstable_frames must be in [1, 10]";
+  else if (!(unstable_marker_sigma >= 0 && unstable_marker_sigma <= 30 * M_PI / 180))
+    e << "unstable_marker_sigma must be in [0, 30] deg (0 = off)";
   else if (soft_stable_frames < 1 || hard_stable_frames < soft_stable_frames)
     e << "stable frames must satisfy 1 <= soft_stable_frames <= hard_stable_frames";
   else if (!(stable_motion > 0))
@@ -962,9 +964,13 @@ void RotationDetector::decide(Result& r, double angle, bool rotation_seen, bool 
   if (r.state == State::kRotating && std::abs(r.angle) >= config_.rotation_threshold)
   {
     // unstable_frames in a row, one way: the jolt of a contact being let go reads one frame, or flips sign. The run
-    // goes on from the last frame only where that one counted (any other state, LOSING_CONTACT too, ends it).
+    // goes on from the last frame only where that one was part of it (any other state, LOSING_CONTACT too, ends it).
+    // A frame whose contact markers do not move as one body (a contact deforming before it is lost) is part of the
+    // run but does not count.
     const bool goes_on = unstable_run_ > 0 && last_.state == State::kRotating && (r.angle > 0) == (last_.angle > 0);
-    unstable_run_ = goes_on ? unstable_run_ + 1 : 1;
+    const bool deforming = config_.unstable_marker_sigma > 0 && r.contact_markers >= 3 &&
+                           r.marker_sigma >= config_.unstable_marker_sigma && std::isfinite(r.marker_sigma);
+    unstable_run_ = (goes_on ? unstable_run_ : 0) + (deforming ? 0 : 1);
     r.unstable = r.unstable || unstable_run_ >= config_.unstable_frames;
   }
   else
