@@ -59,6 +59,8 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/real_video.test ARGS data_dir:=${TACTILE_SHARED_DATA} DEPENDENCIES ${PROJECT_NAME}_nodelet)
 
   catkin_add_gtest(${PROJECT_NAME}_core_test ${CORE_TESTS})
+  # evaluate's 95% intervals (Wilson; the bootstrap over grasps).
+  catkin_add_nosetests(test/test_evaluate_intervals.py)
   # Bad images (encoding, truncated, step, black, size change) on /diagnostics with their causes and counts.
   add_rostest(test/rejected_frames.test DEPENDENCIES ${PROJECT_NAME}_nodelet)
   # The one table of thresholds: defaults, names, ranges, the parameter server.

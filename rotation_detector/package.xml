@@ -38,6 +38,7 @@
   <test_depend>gtest</test_depend>
   <test_depend>roslaunch</test_depend>
   <test_depend>rostest</test_depend>
+  <test_depend>python3-nose</test_depend>
   <test_depend>tactile_sim</test_depend>
   <exec_depend>gelsight_driver</exec_depend>
   <test_depend>rosgraph</test_depend>
