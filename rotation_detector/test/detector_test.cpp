@@ -159,6 +159,38 @@ TEST(Detector, ImprintCarriesAThinContact)
   EXPECT_TRUE(r.back().unstable);
 }
 
+TEST(Detector, AContourOnsetIsATurnFromWhereTheImprintSatStill)
+{
+  // The pen-like strip (the contour method), pressed 0.6 deg off the pose it then holds: the imprint's template, taken
+  // at stable contact, sits 0.6 deg off every frame after it (as the registration of a small imprint can sit off a
+  // template taken in one frame; this strip's reads 0.7). A wobble of 0.3 deg more (1.1 deg read from the template)
+  // is no onset; a turn on from there is. Before, the onset came with the wobble: past the contour onset angle (1 deg).
+  Gel gel;
+  gel.setContact(0.1, 0.47, 0.8, 0.06);
+  RotationDetector d;
+  int f = 0;
+  run(d, gel, f, 5, false);
+  while (d.last().state != State::kStable && f < 60)
+  {
+    d.process(gel.frame(true, 0.6 * kDeg, {}, 0, f), f / 25.0);
+    ++f;
+  }
+  ASSERT_EQ(d.last().state, State::kStable);
+  for (const auto& x : run(d, gel, f, 12, true, 0.0))
+    EXPECT_EQ(x.state, State::kStable) << "still, frame " << x.frame;
+  for (const auto& x : run(d, gel, f, 8, true, -0.3 * kDeg))
+  {
+    EXPECT_EQ(x.state, State::kStable) << "the wobble, frame " << x.frame;
+    EXPECT_EQ(x.method, Method::kContour);
+  }
+  for (int k = 1; k <= 14; ++k, ++f)
+    d.process(gel.frame(true, (-0.3 - 0.5 * k) * kDeg, {}, 0, f), f / 25.0);
+  // The angle is the turn from the template, as measured: its 0.8 deg offset stays in it.
+  EXPECT_EQ(d.last().state, State::kRotating);
+  EXPECT_NEAR(d.last().angle, -7.9 * kDeg, 0.5 * kDeg);
+  EXPECT_TRUE(d.last().unstable);
+}
+
 TEST(Detector, RotationalSlipFollowsTheImprint)
 {
   // The gel saturates: its dots turn by a third of the object's angle, the imprint by all of it.

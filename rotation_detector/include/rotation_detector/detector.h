@@ -358,6 +358,10 @@ private:
   bool slip_ = false;            // the object was seen to slip under the gel in this contact
   double edge_turn_ = 0.0;       // the last frame's turn of it, to follow it past +-90 deg
   double measured_stamp_ = 0.0;  // of the last frame measured (0: none since stable contact)
+  // The contour method's readings in STABLE short of an onset (their sum and count since stable contact): where
+  // the imprint sits while the object is still.
+  double still_sum_ = 0.0;
+  int still_count_ = 0;
 
   Result last_;
 };

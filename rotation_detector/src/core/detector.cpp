@@ -663,6 +663,8 @@ void RotationDetector::enterStable(double stamp)
   stable_edge_valid_ = edge.valid;
   edge_turn_ = 0.0;
   measured_stamp_ = 0.0;
+  still_sum_ = 0.0;
+  still_count_ = 0;
   peak_area_ = previous_area_ = region.area;  // the mask's pixel count, as contact_.area()
   // Markers count as inside when they sit a quarter spacing or more inside the contact: a thin edge (a pen,
   // a wrench) has markers along its rim only, which barely follow it.
@@ -767,9 +769,18 @@ void RotationDetector::measure(Result& r, double stamp)
     r.direction_confidence = 1.0;
     const double sigma = fuseFewMarkers(r, gel, gel_sigma, angle);
     // No onset from noise: the turn must stand out of its own uncertainty, three standard deviations in one frame
-    // or 2.5 in onset_frames frames in a row.
-    rotation_seen = std::abs(angle) >= std::max(config_.contour_onset_angle, 2.5 * sigma);
-    sure = std::abs(angle) >= std::max(config_.contour_onset_angle, 3.0 * sigma);
+    // or 2.5 in onset_frames frames in a row, both from the template and from where the imprint sat while the object
+    // was still, its first reference_frames frames in STABLE (a small imprint's registration can sit off its
+    // template by a steady fraction of a degree, which its sigma, from the noise alone, does not hold).
+    const double still = still_count_ > 0 ? still_sum_ / still_count_ : 0.0;
+    const double turn = std::min(std::abs(angle), std::abs(angle - still));
+    rotation_seen = turn >= std::max(config_.contour_onset_angle, 2.5 * sigma);
+    sure = turn >= std::max(config_.contour_onset_angle, 3.0 * sigma);
+    if (r.state == State::kStable && !rotation_seen && still_count_ < config_.reference_frames)
+    {
+      still_sum_ += angle;
+      ++still_count_;
+    }
   }
   else if (!slip_ && fewMarkersUsable(r, gel, gel_sigma))
   {
