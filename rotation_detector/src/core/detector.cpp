@@ -14,6 +14,11 @@ namespace rotation_detector
 {
 namespace
 {
+/// Contact markers whose rigid fit's sigma says how well they move together. Two fix a rigid motion all but exactly:
+/// their residual, and so their sigma, says nothing of how well they follow the object (on the second tuning set,
+/// two rim markers read +2.5 deg while the gel turned -1.7).
+constexpr int kMinFitMarkers = 3;
+
 /// Two measurements of one angle, weighted by the inverse of their variances.
 struct Fused
 {
@@ -947,10 +952,7 @@ bool RotationDetector::slipping(double imprint_angle, double gel_angle, double m
 
 bool RotationDetector::fewMarkersUsable(const Result& r, const RigidFit& gel, double gel_sigma)
 {
-  // Two markers fix a rigid motion all but exactly: their residual, and so their sigma, says nothing of how well
-  // they follow the object (on the second tuning set, two rim markers read +2.5 deg while the gel turned -1.7).
-  constexpr int kMinMarkers = 3;
-  return r.contact_markers >= kMinMarkers && gel.valid && gel_sigma > 0 && std::isfinite(gel_sigma);
+  return r.contact_markers >= kMinFitMarkers && gel.valid && gel_sigma > 0 && std::isfinite(gel_sigma);
 }
 
 void RotationDetector::decide(Result& r, double angle, bool rotation_seen, bool sure, bool shifted, double stamp)
@@ -979,7 +981,7 @@ void RotationDetector::decide(Result& r, double angle, bool rotation_seen, bool 
     // A frame whose contact markers do not move as one body (a contact deforming before it is lost) is part of the
     // run but does not count.
     const bool goes_on = unstable_run_ > 0 && last_.state == State::kRotating && (r.angle > 0) == (last_.angle > 0);
-    const bool deforming = config_.unstable_marker_sigma > 0 && r.contact_markers >= 3 &&
+    const bool deforming = config_.unstable_marker_sigma > 0 && r.contact_markers >= kMinFitMarkers &&
                            r.marker_sigma >= config_.unstable_marker_sigma && std::isfinite(r.marker_sigma);
     unstable_run_ = (goes_on ? unstable_run_ : 0) + (deforming ? 0 : 1);
     r.unstable = r.unstable || unstable_run_ >= config_.unstable_frames;
