@@ -731,6 +731,39 @@ TEST(Detector, AContactWhoseMarkersDoNotMoveAsOneBodyDoesNotRaiseUnstable)
   }
 }
 
+TEST(Detector, AFrameWithNothingMeasuredDoesNotCountTowardsUnstable)
+{
+  // The pen-like strip (the contour method) turns to 4 deg, then one frame reads 5.5 deg, past the threshold. In the
+  // next the imprint jumps to 15 deg, further than it can turn (imprint_max_rate 30 deg/s: its registration refused,
+  // nothing measured), and the 5.5 deg are held; then it reads 4.5 deg. One measurement past the threshold is not
+  // unstable_frames (2) of them: before, the held frame counted as the second. With a second frame measured at 5.5
+  // deg instead of the jump, it is unstable.
+  for (const bool jump : { true, false })
+  {
+    Gel gel;
+    gel.setContact(0.1, 0.47, 0.8, 0.06);
+    DetectorConfig config;
+    config.imprint_max_rate = 30.0 * kDeg;
+    RotationDetector d(config);
+    const auto r = grasp(d, gel, 24,
+                         [jump](int k, double& a, cv::Point2d& s, double& sp)
+                         {
+                           a = (k <= 16 ? 0.25 * k : k == 17 ? 5.5 : k == 18 ? (jump ? 15.0 : 5.5) : 4.5) * kDeg;
+                           s = {};
+                           sp = 0;
+                         });
+    const Result& first = r[24 + 17], &second = r[24 + 18];
+    ASSERT_EQ(first.state, State::kRotating);
+    EXPECT_EQ(first.method, Method::kContour);
+    EXPECT_GE(first.angle, 5.0 * kDeg);
+    ASSERT_EQ(second.state, State::kRotating);
+    EXPECT_EQ(second.method, jump ? Method::kNone : Method::kContour);
+    EXPECT_GE(second.angle, 5.0 * kDeg);
+    EXPECT_LT(r.back().angle, 5.0 * kDeg);
+    EXPECT_EQ(r.back().unstable, !jump) << (jump ? "one measured frame past the threshold" : "two");
+  }
+}
+
 TEST(Detector, AContactThatGrowsPastItsLargestInAJumpIsANewContact)
 {
   // Stable on the whole contact, turning to 1 deg while it shrinks to 0.8 of its size (0.64 of its area, in steps

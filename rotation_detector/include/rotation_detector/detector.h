@@ -59,8 +59,10 @@ struct DetectorConfig
   double rotation_threshold = 5.0 * M_PI / 180.0;  ///< |angle| that makes a ROTATING grasp unstable
   /// Measured ROTATING frames in a row past rotation_threshold, in one direction, that raise `unstable`: one frame
   /// can be the jolt of a contact being let go (the real Minis' releases read +-5..21 deg for a frame or two before
-  /// the area falls); [1, 10]. Measured: not kLosingContact; a frame whose measurement is lost holds the last angle
-  /// and counts (the safe side).
+  /// the area falls); [1, 10]. Measured: not kLosingContact, and not Method::kNone (a frame whose measurement is
+  /// lost holds the last angle: it is part of the run but does not count, as it would confirm a reading with
+  /// itself; on the real Minis such frames held +5.7, -5.1 and -21.5 deg while the markers or the imprint's edge
+  /// already read the other way).
   int unstable_frames = 2;
   /// Contact markers (3 or more) whose rigid fit leaves their angle this uncertain or more (its standard deviation,
   /// rad) do not move as one body: the contact is deforming, as the real Minis' are before they are lost (of their

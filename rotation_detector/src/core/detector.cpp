@@ -978,12 +978,13 @@ void RotationDetector::decide(Result& r, double angle, bool rotation_seen, bool 
   {
     // unstable_frames in a row, one way: the jolt of a contact being let go reads one frame, or flips sign. The run
     // goes on from the last frame only where that one was part of it (any other state, LOSING_CONTACT too, ends it).
-    // A frame whose contact markers do not move as one body (a contact deforming before it is lost) is part of the
-    // run but does not count.
+    // A frame whose contact markers do not move as one body (a contact deforming before it is lost), or with nothing
+    // measured (the last angle held), is part of the run but does not count.
     const bool goes_on = unstable_run_ > 0 && last_.state == State::kRotating && (r.angle > 0) == (last_.angle > 0);
     const bool deforming = config_.unstable_marker_sigma > 0 && r.contact_markers >= kMinFitMarkers &&
                            r.marker_sigma >= config_.unstable_marker_sigma && std::isfinite(r.marker_sigma);
-    unstable_run_ = (goes_on ? unstable_run_ : 0) + (deforming ? 0 : 1);
+    const bool measured = r.method != Method::kNone;
+    unstable_run_ = (goes_on ? unstable_run_ : 0) + (deforming || !measured ? 0 : 1);
     r.unstable = r.unstable || unstable_run_ >= config_.unstable_frames;
   }
   else
