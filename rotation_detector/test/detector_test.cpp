@@ -752,7 +752,7 @@ TEST(Detector, AFrameWithNothingMeasuredDoesNotCountTowardsUnstable)
                            s = {};
                            sp = 0;
                          });
-    const Result& first = r[24 + 17], &second = r[24 + 18];
+    const Result &first = r[24 + 17], &second = r[24 + 18];
     ASSERT_EQ(first.state, State::kRotating);
     EXPECT_EQ(first.method, Method::kContour);
     EXPECT_GE(first.angle, 5.0 * kDeg);
