@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The intervals scripts/evaluate prints beside its figures: Wilson's score interval, and the bootstrap over
-grasps that keeps a grasp's frames together."""
+grasps that keeps a grasp's frames together; and the phenomena it tags grasps with."""
 import importlib.machinery
 import importlib.util
 import os
@@ -77,3 +77,17 @@ class BootstrapOverGrasps(unittest.TestCase):
 
 if __name__ == '__main__':
     unittest.main()
+
+
+class Phenomena(unittest.TestCase):
+    @staticmethod
+    def grasp(shape, half_length, half_width):
+        contact = {'shape': shape, 'center': [160.0, 120.0], 'half_length': half_length, 'half_width': half_width}
+        return {'scenario': {'contact': contact}, 'height': 240, 'sensor': 'mini', 'label': 'rotational',
+                'angles': [0.0, 0.2], 'markers_inside': 2}
+
+    def test_a_round_contact_is_an_ellipse_of_near_equal_axes(self):
+        self.assertIn('round_contact', evaluate.phenomena(self.grasp('ellipse', 33.0, 35.0)))
+        self.assertIn('round_contact', evaluate.phenomena(self.grasp('ellipse', 38.0, 33.0)))
+        self.assertNotIn('round_contact', evaluate.phenomena(self.grasp('ellipse', 40.0, 33.0)))
+        self.assertNotIn('round_contact', evaluate.phenomena(self.grasp('rect', 30.0, 30.0)))
