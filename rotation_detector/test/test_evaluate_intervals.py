@@ -75,10 +75,6 @@ class BootstrapOverGrasps(unittest.TestCase):
         self.assertTrue(all(np.isnan(v) for v in evaluate.bootstrap_mean([[], []])))
 
 
-if __name__ == '__main__':
-    unittest.main()
-
-
 class Phenomena(unittest.TestCase):
     @staticmethod
     def grasp(shape, half_length, half_width):
@@ -91,3 +87,7 @@ class Phenomena(unittest.TestCase):
         self.assertIn('round_contact', evaluate.phenomena(self.grasp('ellipse', 38.0, 33.0)))
         self.assertNotIn('round_contact', evaluate.phenomena(self.grasp('ellipse', 40.0, 33.0)))
         self.assertNotIn('round_contact', evaluate.phenomena(self.grasp('rect', 30.0, 30.0)))
+
+
+if __name__ == '__main__':
+    unittest.main()
