@@ -7,6 +7,7 @@ catkin_python_setup()
 catkin_package()
 
 catkin_install_python(PROGRAMS scripts/fake_kinect scripts/fake_ur_driver scripts/fake_wsg_driver scripts/make_dataset
+                              scripts/observability
                               scripts/sim_world scripts/wsg50_emulator scripts/wsg50_emulator_port
                       DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY config launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -50,13 +50,25 @@ def image_message(image, stamp, seq=0, frame_id=FRAME_ID):
     return msg
 
 
-def make_grasp(out_dir, index, sensor, kind, seed, hard=False):
-    """Simulates one grasp into `out_dir`/grasp_NNNN.bag; returns its labels entry. With `hard`, the phenomena of
+def grasp_scenario(sensor, kind, seed, hard=False):
+    """The scenario of one grasp of a plan() (its sensor, kind and seed). With `hard`, the phenomena of
     episode.HARDER too, from a stream of their own (the rest of the grasp is the default set's)."""
     rng = np.random.default_rng(seed)
     # Two streams: the phenomena added to the harder set later draw apart, so the first ones draw as before.
     harder = (np.random.default_rng([seed, 16]), np.random.default_rng([seed, 16, 2])) if hard else None
-    scenario = episode.sample_scenario(rng, sensor, kind, harder=harder)
+    return episode.sample_scenario(rng, sensor, kind, harder=harder)
+
+
+def labelled_scenario(labels, index):
+    """The scenario of grasp `index` of a dataset, from its labels (labels.json): drawn again from the dataset's
+    seed, as make_dataset drew it."""
+    _, sensor, kind, seed = plan(labels['count'], labels['seed'], labels['sensor'])[index]
+    return grasp_scenario(sensor, kind, seed, labels.get('hard', False))
+
+
+def make_grasp(out_dir, index, sensor, kind, seed, hard=False):
+    """Simulates one grasp into `out_dir`/grasp_NNNN.bag; returns its labels entry (see grasp_scenario)."""
+    scenario = grasp_scenario(sensor, kind, seed, hard)
     name = 'grasp_%04d.bag' % index
     fps = scenario.sensor_config().fps
     gels, states, frames, inside = [], [], 0, 0

@@ -298,8 +298,10 @@ class GelSightRenderer:
         return rho.astype(np.float32), (x0, y0, x1, y1)
 
     # Rendering ----------------------------------------------------------------------------------------
-    def render(self, contact, state):
-        """Returns (bgr uint8 image, FrameTruth) for one frame."""
+    def scene(self, contact, state, dots=True):
+        """The frame before the camera's effects (flicker, noise, compression): (bgr float32 image, contact mask,
+        marker positions, which are in contact). Deterministic: it draws no random numbers. Without `dots`, the
+        markers are not drawn (what the gel shows under them)."""
         c, e = self.config, self.effects
         img = self.background.copy()
         if self._start is None:
@@ -316,8 +318,14 @@ class GelSightRenderer:
                 self._shade(img[y0:y1, x0:x1], contact, state, rho, x0, y0)
 
         markers, inside = self.marker_positions(contact, state)
-        self._draw_markers(img, markers)
+        if dots:
+            self._draw_markers(img, markers)
+        return img, mask, markers, inside
 
+    def render(self, contact, state):
+        """Returns (bgr uint8 image, FrameTruth) for one frame."""
+        c, e = self.config, self.effects
+        img, mask, markers, inside = self.scene(contact, state)
         if e.flicker:
             img *= 1.0 + c.flicker * self.rng.standard_normal()
         if e.noise:
