@@ -764,6 +764,47 @@ TEST(Detector, AFrameWithNothingMeasuredDoesNotCountTowardsUnstable)
   }
 }
 
+TEST(Detector, FewMarkersThatTurnedWhereTheImprintDidNotAreNotTakenAloneWhenItIsLost)
+{
+  // A small contact of a few markers (the contour method): the markers turn by 0.4 deg a frame while the imprint
+  // stays (astray: a contact sliding out drags its rim markers), then the imprint jumps 40 deg, further than it can
+  // turn, and its registration is refused for the last 3 frames. The markers, which the frame before had turned
+  // where the imprint did not, are not taken alone: nothing is measured, no rotation. Turning with the imprint
+  // instead (the same markers, the imprint with them), they are.
+  for (const bool astray : { true, false })
+  {
+    Gel gel;
+    gel.setContact(0.44, 0.42, 0.22, 0.29);
+    RotationDetector d;
+    const int lost_from = 13, n = 15;
+    const auto r = grasp(d, gel, n,
+                         [&gel, astray](int k, double& a, cv::Point2d& s, double& sp)
+                         {
+                           a = 0.4 * std::min(k, lost_from - 1) * kDeg;
+                           gel.outline_turn = (astray ? -a : 0.0) + (k >= lost_from ? 40.0 * kDeg : 0.0);
+                           s = {};
+                           sp = 0;
+                         });
+    const Result& before = r[25 + lost_from - 2];
+    ASSERT_EQ(before.method, Method::kContour);
+    ASSERT_GE(before.contact_markers, 3);
+    if (astray)
+    {
+      EXPECT_NEAR(before.marker_angle, 4.4 * kDeg, 1.0 * kDeg);
+      EXPECT_NEAR(before.imprint_angle, 0.0, 1.0 * kDeg);
+    }
+    for (int k = lost_from; k <= n; ++k)
+    {
+      const Result& lost = r[24 + k];
+      EXPECT_EQ(lost.method, astray ? Method::kNone : Method::kMarkers) << "frame " << k;
+      if (astray)
+      {
+        EXPECT_NE(lost.state, State::kRotating) << "frame " << k;
+      }
+    }
+  }
+}
+
 TEST(Detector, AContactThatGrowsPastItsLargestInAJumpIsANewContact)
 {
   // Stable on the whole contact, turning to 1 deg while it shrinks to 0.8 of its size (0.64 of its area, in steps

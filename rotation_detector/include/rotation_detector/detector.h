@@ -358,6 +358,7 @@ private:
   double stable_edge_ = 0.0;  // the edge direction at stable contact (rad)
   bool stable_edge_valid_ = false;
   bool slip_ = false;            // the object was seen to slip under the gel in this contact
+  bool markers_astray_ = false;  // in the last frame of both, a few contact markers turned beyond the imprint
   double edge_turn_ = 0.0;       // the last frame's turn of it, to follow it past +-90 deg
   double measured_stamp_ = 0.0;  // of the last frame measured (0: none since stable contact)
   // The contour method's readings in STABLE short of an onset (their sum and count since stable contact): where

@@ -687,7 +687,7 @@ void RotationDetector::enterStable(double stamp)
     imprint_.start(contact_.mask(), contact_.small(), contact_.scale(), mapKernel());
   }
   onset_run_ = 0;
-  slip_ = false;
+  slip_ = markers_astray_ = false;
 }
 
 int RotationDetector::mapKernel() const
@@ -787,7 +787,7 @@ void RotationDetector::measure(Result& r, double stamp)
       ++still_count_;
     }
   }
-  else if (!slip_ && fewMarkersUsable(r, gel, gel_sigma))
+  else if (!slip_ && !markers_astray_ && fewMarkersUsable(r, gel, gel_sigma))
   {
     // No imprint (its registration lost or refused), but markers inside that have not seen the object slip under
     // them: their turn, however few (a rotation seen stands, a new one must stand out of their noise).
@@ -920,6 +920,14 @@ double RotationDetector::fuseFewMarkers(Result& r, const RigidFit& gel, double g
   }
   r.marker_angle = gel.angle;
   r.marker_sigma = gel_sigma;
+  // The markers turned beyond the imprint, by three standard deviations of the two: the gel there moved unlike the
+  // object (a contact sliding out drags its rim markers). Should the imprint be lost before both are measured again,
+  // they are not taken alone (seed 10 grasp_0179, a strip sliding out: -2.6 deg against the imprint's +0.3 at 0.02,
+  // then -3.0 deg alone and ROTATING). Not for the rest of the contact: on the real Minis, markers that disagreed in
+  // one frame of a wiggle agree with the edge's direction two frames later (cheese_tube/exp_num_3/camera_0, frames
+  // 102-105).
+  const double apart = gel.angle - r.imprint_angle;
+  markers_astray_ = (apart > 0) == (gel.angle > 0) && std::abs(apart) >= 3.0 * std::hypot(r.imprint_sigma, gel_sigma);
   // Rotational slip (slipping()): once slipping, the object turns on under the gel for the rest of the contact: the
   // imprint alone. Nor are the two fused where they disagree by as much otherwise: rim markers of a contact this
   // small can move unlike the object (an outline moving over them).
