@@ -924,7 +924,7 @@ double RotationDetector::fuseFewMarkers(Result& r, const RigidFit& gel, double g
   // object (a contact sliding out drags its rim markers). Should the imprint be lost before both are measured again,
   // they are not taken alone (seed 10 grasp_0179, a strip sliding out: -2.6 deg against the imprint's +0.3 at 0.02,
   // then -3.0 deg alone and ROTATING). Not for the rest of the contact: on the real Minis, markers that disagreed in
-  // one frame of a wiggle agree with the edge's direction two frames later (cheese_tube/exp_num_3/camera_0, frames
+  // one frame of a wiggle agree with the edge's direction in the next ones (cheese_tube/exp_num_3/camera_0, frames
   // 102-105).
   const double apart = gel.angle - r.imprint_angle;
   markers_astray_ = (apart > 0) == (gel.angle > 0) && std::abs(apart) >= 3.0 * std::hypot(r.imprint_sigma, gel_sigma);
