@@ -37,15 +37,16 @@ def angle_bound(scenario, state, texture=True, step_angle=math.radians(0.2), ste
     """Cramer-Rao bound (deg) of the object's angle in the frame of `state` (a GelState), jointly with the
     imprint's shift; inf where the frame holds no information on it (no contact)."""
     renderer = clean_renderer(scenario, texture)
-    contact = scenario.contact
-    angle, shift = state.object_angle, np.asarray(state.object_shift, float)
-    columns = [(_image(renderer, contact, replace(state, object_angle=angle + step_angle)) -
-                _image(renderer, contact, replace(state, object_angle=angle - step_angle))) / (2 * step_angle)]
-    for axis in range(2):
-        step = np.zeros(2)
-        step[axis] = step_px
-        columns.append((_image(renderer, contact, replace(state, object_shift=tuple(shift + step))) -
-                        _image(renderer, contact, replace(state, object_shift=tuple(shift - step)))) / (2 * step_px))
+
+    def derivative(field, value, step):
+        # The frame's central difference in one field of the state (value +- step), per unit of it.
+        ahead = _image(renderer, scenario.contact, replace(state, **{field: value + step}))
+        behind = _image(renderer, scenario.contact, replace(state, **{field: value - step}))
+        return (ahead - behind) / (2 * np.linalg.norm(step))
+
+    shift = np.asarray(state.object_shift, float)
+    columns = [derivative('object_angle', state.object_angle, step_angle)]
+    columns += [derivative('object_shift', shift, step_px * np.eye(2)[axis]) for axis in range(2)]
     jacobian = np.stack([c.ravel() for c in columns], axis=1)
     information = jacobian.T @ jacobian / scenario.sensor_config().noise_std ** 2
     if not np.all(np.isfinite(information)) or np.linalg.matrix_rank(information) < 3:
@@ -66,15 +67,14 @@ def dot_mask(renderer, markers):
 def contact_map(image, reference, dots, spacing):
     """The detector's contact map of `image` against the free gel `reference` (float bgr), leaving out `dots`:
     (map, valid), both float32 at 160 px across."""
-    change = np.abs(image - reference).max(axis=2).astype(np.float32)
     valid = (dots == 0).astype(np.float32)
-    change *= valid
+    change = np.abs(image - reference).max(axis=2).astype(np.float32) * valid
     kernel = max(3, int(spacing * 0.3) | 1)
-    smooth = cv2.blur(change, (kernel, kernel)) / np.maximum(cv2.blur(valid, (kernel, kernel)), 0.05)
+    share = cv2.blur(valid, (kernel, kernel))
+    smooth = cv2.blur(change, (kernel, kernel)) / np.maximum(share, 0.05)
     scale = min(1.0, 160.0 / image.shape[1])
     small = cv2.resize(smooth, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA)
-    small_valid = cv2.resize(cv2.blur(valid, (kernel, kernel)), small.shape[::-1], interpolation=cv2.INTER_AREA)
-    return small, small_valid
+    return small, cv2.resize(share, small.shape[::-1], interpolation=cv2.INTER_AREA)
 
 
 def registered_turn(scenario, still, turned, dots=True):

@@ -91,6 +91,17 @@ class Effects:
     compression: bool = True
 
 
+# An elliptic contact whose axes differ by less than this ratio is round: its outline holds almost no angle, and
+# under rotational slip its markers follow the gel, not the object.
+ROUND_AXIS_RATIO = 1.2
+
+
+def is_round(shape, half_length, half_width):
+    """Whether a contact of this shape and these half axes (px) is round (ROUND_AXIS_RATIO)."""
+    short, long_ = sorted((half_length, half_width))
+    return shape == 'ellipse' and long_ < ROUND_AXIS_RATIO * short
+
+
 @dataclass
 class Contact:
     """The object's imprint on the gel, in the reference (unloaded) gel frame, pixels."""
@@ -300,8 +311,8 @@ class GelSightRenderer:
     # Rendering ----------------------------------------------------------------------------------------
     def scene(self, contact, state, dots=True):
         """The frame before the camera's effects (flicker, noise, compression): (bgr float32 image, contact mask,
-        marker positions, which are in contact). Deterministic: it draws no random numbers. Without `dots`, the
-        markers are not drawn (what the gel shows under them)."""
+        marker positions, which are in contact). Deterministic: it draws no random numbers (its first call starts the
+        drift's clock, as render's does). Without `dots`, the markers are not drawn (what the gel shows under them)."""
         c, e = self.config, self.effects
         img = self.background.copy()
         if self._start is None:
